@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.23) # FILE_SET HEADERS
+project(forcesense VERSION 0.1.0 DESCRIPTION "Force and torque data for position-controlled arms"
+        LANGUAGES CXX)
+
+string(COMPARE EQUAL "${CMAKE_SOURCE_DIR}" "${PROJECT_SOURCE_DIR}" FORCESENSE_IS_TOP)
+option(FORCESENSE_INSTALL "Generate install rules" ${FORCESENSE_IS_TOP})
+option(FORCESENSE_BUILD_TESTS "Build the tests" ${FORCESENSE_IS_TOP})
+option(FORCESENSE_BUILD_BENCHMARKS "Build the benchmarks" ${FORCESENSE_IS_TOP})
+option(FORCESENSE_BUILD_EXAMPLES "Build the examples" ${FORCESENSE_IS_TOP})
+
+include(GNUInstallDirs)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+file(GLOB_RECURSE FORCESENSE_HEADERS CONFIGURE_DEPENDS
+     RELATIVE "${PROJECT_SOURCE_DIR}" "${PROJECT_SOURCE_DIR}/include/forcesense/*.hpp")
+
+add_library(forcesense INTERFACE)
+add_library(forcesense::forcesense ALIAS forcesense)
+target_compile_features(forcesense INTERFACE cxx_std_20)
+target_link_libraries(forcesense INTERFACE Eigen3::Eigen)
+target_sources(forcesense INTERFACE FILE_SET HEADERS BASE_DIRS include FILES ${FORCESENSE_HEADERS})
+
+if(FORCESENSE_INSTALL)
+  include(CMakePackageConfigHelpers)
+  set(FORCESENSE_CONFIG_DIR ${CMAKE_INSTALL_DATADIR}/cmake/forcesense)
+  install(TARGETS forcesense EXPORT forcesenseTargets FILE_SET HEADERS)
+  install(EXPORT forcesenseTargets NAMESPACE forcesense:: DESTINATION ${FORCESENSE_CONFIG_DIR})
+  configure_package_config_file(cmake/forcesenseConfig.cmake.in
+    ${PROJECT_BINARY_DIR}/forcesenseConfig.cmake INSTALL_DESTINATION ${FORCESENSE_CONFIG_DIR})
+  write_basic_package_version_file(${PROJECT_BINARY_DIR}/forcesenseConfigVersion.cmake
+    COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+  install(FILES ${PROJECT_BINARY_DIR}/forcesenseConfig.cmake
+                ${PROJECT_BINARY_DIR}/forcesenseConfigVersion.cmake
+          DESTINATION ${FORCESENSE_CONFIG_DIR})
+  install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/forcesense)
+endif()
+
+if(FORCESENSE_BUILD_TESTS OR FORCESENSE_BUILD_BENCHMARKS OR FORCESENSE_BUILD_EXAMPLES)
+  include(cmake/forcesense_warnings.cmake)
+  include(cmake/sanitizers.cmake)
+  include(cmake/dependencies.cmake)
+endif()
+
+if(FORCESENSE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(FORCESENSE_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()
+if(FORCESENSE_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()

@@ -1,0 +1,8 @@
+/// \file
+/// \brief Umbrella header: every public module of forcesense.
+///
+/// Include an area's module header (`forcesense/chain.hpp`) or a single feature header
+/// (`forcesense/chain/kinematics.hpp`) instead to keep compile times down.
+#pragma once
+
+#include <forcesense/core.hpp>

@@ -1,0 +1,50 @@
+# One Catch2 executable per area (tests/<area>/*_test.cpp), every TEST_CASE registered with CTest.
+# A new area is a new folder; a new test file is picked up on the next build (CONFIGURE_DEPENDS).
+if(Catch2_DIR)
+  list(APPEND CMAKE_MODULE_PATH "${Catch2_DIR}")
+endif()
+include(Catch)
+
+set(FORCESENSE_TEST_SEED 20261212 CACHE STRING "Fixed Catch2 --rng-seed for reproducible property tests")
+
+# Catch2 v3 ships its own main; for v2 we compile one main once and share it.
+add_library(forcesense_test_support STATIC support/catch_main.cpp)
+target_include_directories(forcesense_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+if(TARGET Catch2::Catch2WithMain)
+  target_link_libraries(forcesense_test_support PUBLIC Catch2::Catch2WithMain)
+else()
+  target_link_libraries(forcesense_test_support PUBLIC Catch2::Catch2)
+endif()
+target_link_libraries(forcesense_test_support PUBLIC forcesense::forcesense)
+forcesense_set_sanitizers(forcesense_test_support)
+
+function(forcesense_add_test_area area)
+  file(GLOB sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cpp")
+  if(NOT sources)
+    return()
+  endif()
+  set(target forcesense_${area}_tests)
+  add_executable(${target} ${sources} ${ARGN})
+  forcesense_configure_target(${target})
+  target_link_libraries(${target} PRIVATE forcesense_test_support forcesense_kdl)
+  catch_discover_tests(${target} TEST_PREFIX "${area}: " EXTRA_ARGS --rng-seed ${FORCESENSE_TEST_SEED}
+                       PROPERTIES LABELS ${area})
+endfunction()
+
+file(GLOB children RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}/*")
+foreach(area IN LISTS children)
+  if(IS_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/${area}"
+     AND NOT area MATCHES "^(support|headers|realtime|cmake_consumer)$")
+    forcesense_add_test_area(${area})
+  endif()
+endforeach()
+
+# Real-time rules: counts every heap allocation (malloc family and operator new) across cycles of
+# every per-cycle API, with Eigen's own malloc guard on as well.
+forcesense_add_test_area(realtime support/alloc_counter.cpp)
+if(TARGET forcesense_realtime_tests)
+  target_compile_definitions(forcesense_realtime_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+endif()
+
+add_subdirectory(headers)
+add_subdirectory(cmake_consumer)

@@ -1,0 +1,28 @@
+# A tiny user project. FORCESENSE_SOURCE_DIR set: consumes forcesense through add_subdirectory();
+# otherwise through find_package() against an installed prefix (CMAKE_PREFIX_PATH).
+cmake_minimum_required(VERSION 3.23)
+project(forcesense_consumer LANGUAGES CXX)
+
+if(FORCESENSE_SOURCE_DIR)
+  add_subdirectory(${FORCESENSE_SOURCE_DIR} forcesense)
+  foreach(opt FORCESENSE_BUILD_TESTS FORCESENSE_BUILD_BENCHMARKS FORCESENSE_BUILD_EXAMPLES
+              FORCESENSE_INSTALL)
+    if(${opt})
+      message(FATAL_ERROR "${opt} is ON in a subproject; it must default to OFF")
+    endif()
+  endforeach()
+else()
+  find_package(forcesense 0.1 CONFIG REQUIRED)
+endif()
+
+# Consumers never inherit our warning or sanitizer flags.
+get_target_property(opts forcesense::forcesense INTERFACE_COMPILE_OPTIONS)
+get_target_property(link_opts forcesense::forcesense INTERFACE_LINK_OPTIONS)
+if(opts OR link_opts)
+  message(FATAL_ERROR "forcesense::forcesense imposes flags on consumers: ${opts} ${link_opts}")
+endif()
+
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE forcesense::forcesense)
+enable_testing()
+add_test(NAME consumer COMMAND consumer)
