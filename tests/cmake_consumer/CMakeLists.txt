@@ -28,3 +28,9 @@ add_test(NAME "install: consumer through add_subdirectory"
                                  -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
                  --test-command ${CMAKE_CTEST_COMMAND} --output-on-failure)
 set_tests_properties("install: consumer through add_subdirectory" PROPERTIES LABELS install)
+
+add_test(NAME "docs: the README usage example is examples/quickstart/main.cpp"
+         COMMAND ${CMAKE_COMMAND} -DREADME=${PROJECT_SOURCE_DIR}/README.md
+                 -DEXAMPLE=${PROJECT_SOURCE_DIR}/examples/quickstart/main.cpp
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_check.cmake)
+set_tests_properties("docs: the README usage example is examples/quickstart/main.cpp" PROPERTIES LABELS docs)
