@@ -13,12 +13,14 @@ TEST_CASE("the allocation counter sees operator new, std::vector and Eigen heap 
   SECTION("operator new") {
     const AllocationCounter counter;
     auto p = std::make_unique<double>(1.0);
+    forcesense::test::escape(p.get());
     CHECK(counter.count() >= 1);
     CHECK(*p == 1.0);
   }
   SECTION("std::vector growth") {
     const AllocationCounter counter;
     std::vector<int> v(100, 1);
+    forcesense::test::escape(v.data());
     CHECK(counter.count() >= 1);
     CHECK(v.size() == 100);
   }
@@ -30,6 +32,7 @@ TEST_CASE("the allocation counter sees operator new, std::vector and Eigen heap 
     Eigen::internal::set_is_malloc_allowed(true);
     const AllocationCounter counter;
     const Eigen::MatrixXd m = Eigen::MatrixXd::Identity(20, 20);
+    forcesense::test::escape(m.data());
     CHECK(counter.count() >= 1);
     CHECK(m.trace() == 20.0);
   }

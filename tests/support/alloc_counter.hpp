@@ -14,6 +14,12 @@ std::size_t allocation_count() noexcept;
 /// True when the malloc family itself is counted (false in sanitizer builds).
 bool allocations_counted_via_malloc() noexcept;
 
+/// Keeps the compiler from eliding an allocation whose result is otherwise unused (Clang may
+/// remove a new/delete pair entirely), so that the counter's self-test means something.
+inline void escape(const void* p) noexcept {
+  asm volatile("" : : "g"(p) : "memory");
+}
+
 /// Allocations made since construction.
 class AllocationCounter {
  public:
