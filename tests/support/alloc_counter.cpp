@@ -1,6 +1,7 @@
 #include "support/alloc_counter.hpp"
 
 #include <atomic>
+#include <cstddef>
 #include <cstdlib>
 #include <new>
 
@@ -26,20 +27,56 @@ bool allocations_counted_via_malloc() noexcept {
 }
 }  // namespace forcesense::test
 
-void* operator new(std::size_t n) {
+// Every replaceable form, so that no allocation made by one form is freed by another's
+// (ASan reports such mismatches).
+namespace {
+void* counted(std::size_t n, std::size_t alignment) noexcept {
   bump();
-  if (void* p = std::malloc(n == 0 ? 1 : n)) {
+  n = n == 0 ? 1 : n;
+  if (alignment <= alignof(std::max_align_t)) {
+    return std::malloc(n);
+  }
+  return std::aligned_alloc(alignment, (n + alignment - 1) / alignment * alignment);
+}
+
+void* counted_or_throw(std::size_t n, std::size_t alignment) {
+  if (void* p = counted(n, alignment)) {
     return p;
   }
   throw std::bad_alloc();
 }
+}  // namespace
+
+void* operator new(std::size_t n) {
+  return counted_or_throw(n, 0);
+}
 
 void* operator new[](std::size_t n) {
-  bump();
-  if (void* p = std::malloc(n == 0 ? 1 : n)) {
-    return p;
-  }
-  throw std::bad_alloc();
+  return counted_or_throw(n, 0);
+}
+
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+  return counted(n, 0);
+}
+
+void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
+  return counted(n, 0);
+}
+
+void* operator new(std::size_t n, std::align_val_t a) {
+  return counted_or_throw(n, static_cast<std::size_t>(a));
+}
+
+void* operator new[](std::size_t n, std::align_val_t a) {
+  return counted_or_throw(n, static_cast<std::size_t>(a));
+}
+
+void* operator new(std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept {
+  return counted(n, static_cast<std::size_t>(a));
+}
+
+void* operator new[](std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept {
+  return counted(n, static_cast<std::size_t>(a));
 }
 
 void operator delete(void* p) noexcept {
@@ -55,6 +92,38 @@ void operator delete(void* p, std::size_t) noexcept {
 }
 
 void operator delete[](void* p, std::size_t) noexcept {
+  std::free(p);
+}
+
+void operator delete(void* p, const std::nothrow_t&) noexcept {
+  std::free(p);
+}
+
+void operator delete[](void* p, const std::nothrow_t&) noexcept {
+  std::free(p);
+}
+
+void operator delete(void* p, std::align_val_t) noexcept {
+  std::free(p);
+}
+
+void operator delete[](void* p, std::align_val_t) noexcept {
+  std::free(p);
+}
+
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
+  std::free(p);
+}
+
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
+  std::free(p);
+}
+
+void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept {
+  std::free(p);
+}
+
+void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept {
   std::free(p);
 }
 
