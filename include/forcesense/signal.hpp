@@ -1,0 +1,7 @@
+/// \file
+/// \brief Module header: per-sample filters and guards (block and running average, low-pass,
+/// spike and stale guards) and their result type.
+#pragma once
+
+#include <forcesense/signal/filters.hpp>
+#include <forcesense/signal/sample_status.hpp>
