@@ -5,4 +5,7 @@
 /// (`forcesense/chain/kinematics.hpp`) instead to keep compile times down.
 #pragma once
 
+#include <forcesense/chain.hpp>
 #include <forcesense/core.hpp>
+#include <forcesense/robots.hpp>
+#include <forcesense/signal.hpp>

@@ -1,0 +1,9 @@
+/// \file
+/// \brief Module header: D-H rows, compile-time chains, chain state, kinematics and dynamics.
+#pragma once
+
+#include <forcesense/chain/chain.hpp>
+#include <forcesense/chain/dh.hpp>
+#include <forcesense/chain/dynamics.hpp>
+#include <forcesense/chain/kinematics.hpp>
+#include <forcesense/chain/state.hpp>

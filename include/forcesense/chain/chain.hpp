@@ -1,0 +1,140 @@
+/// \file
+/// \brief `Chain<Robot>`: a serial chain as a type, built from a constexpr robot description.
+///
+/// A robot description is a struct of `static constexpr` data (see `RobotDescription`); the
+/// chain adds the two run-time transforms a user sets once at setup, the mount (world -> base)
+/// and the tool (flange -> tool). Sizes are compile-time, so every vector and matrix derived
+/// from a chain is fixed-size; constant D-H values (alpha of 0, +-90 or 180 degrees, zero a or d,
+/// zero masses) are folded away at compile time by `ChainState::update` and the dynamics.
+///
+/// Body indices, used by every kinematics and dynamics function:
+/// - 0: the base (D-H frame 0);
+/// - 1 .. dof: link i, whose frame is D-H frame i, moved by joint i;
+/// - dof + 1: the flange (fixed to link dof through `Robot::flange`);
+/// - dof + 2: the tool (fixed to the flange through `Chain::T_flange_tool`).
+///
+/// Additions to the agreed chain API of issue 3 (CHAIN_API.md), none of which changes an agreed
+/// name or meaning:
+/// - `Chain::body_count`, `Chain::joint_type()`, `Chain::gravity_world()`;
+/// - `ChainState::set_tool()` and `ChainState::set_mount()` (change the chain held by a state);
+/// - the dynamics functions and `jacobian` return `bool` (true when the state and inputs were
+///   valid) instead of `void`; callers that ignore it compile unchanged;
+/// - `gravity_torques(state, tau)` overload (the robot's documented gravity, no payload) and
+///   `point_position(state, body, p, Frame)` overload for world coordinates;
+/// - `Robot::base` (optional, fixed base -> predecessor of joint 1) is supported as agreed.
+///
+/// \code
+/// using Arm = forcesense::Chain<forcesense::robots::RrcK1207i>;
+/// forcesense::ChainState<Arm> state;            // preallocated, invalid until updated
+/// Arm::JointVector q = Arm::JointVector::Zero();
+/// if (state.update(q)) {
+///   Arm::JointVector tau;
+///   forcesense::gravity_torques(state, tau);     // holding torques [N m]
+/// }
+/// \endcode
+#pragma once
+
+#include <array>
+#include <concepts>
+#include <cstddef>
+#include <string_view>
+#include <type_traits>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <forcesense/chain/dh.hpp>
+#include <forcesense/core/spatial.hpp>
+
+namespace forcesense {
+
+namespace detail {
+
+template <class T>
+struct is_std_array : std::false_type {};
+
+template <class T, std::size_t N>
+struct is_std_array<std::array<T, N>> : std::true_type {};
+
+template <class A, class T>
+concept ArrayOf = is_std_array<std::remove_cvref_t<A>>::value &&
+    std::is_same_v<typename std::remove_cvref_t<A>::value_type, T>;
+
+template <class Robot>
+concept HasBaseRow = requires {
+  { Robot::base } -> std::convertible_to<DhLink>;
+};
+
+/// The fixed D-H row from the base to the predecessor of joint 1 (identity when absent).
+template <class Robot>
+consteval DhLink base_row() {
+  if constexpr (HasBaseRow<Robot>) {
+    return Robot::base;
+  } else {
+    return DhLink{};
+  }
+}
+
+template <class Robot>
+inline constexpr bool has_base_row = HasBaseRow<Robot>;
+
+}  // namespace detail
+
+/// \brief What a robot description provides: `name`, and same-length `links` (D-H rows, row i =
+/// joint i), `masses` (link i), `limits` (joint i), a fixed `flange` row, and `gravity` (the
+/// documented mounting's gravity in base frame 0 [m/s^2]); optionally a fixed `base` row.
+/// All data is `static constexpr`, in SI units.
+template <class Robot>
+concept RobotDescription = requires {
+  { Robot::name } -> std::convertible_to<std::string_view>;
+  { Robot::flange } -> std::convertible_to<DhLink>;
+}
+
+&&detail::ArrayOf<decltype(Robot::links), DhLink>&&
+        detail::ArrayOf<decltype(Robot::masses), LinkMass>&&
+            detail::ArrayOf<decltype(Robot::limits), JointLimits>&&
+                detail::ArrayOf<decltype(Robot::gravity), double> &&
+    (Robot::links.size() >= 1) && (Robot::links.size() == Robot::masses.size()) &&
+    (Robot::links.size() == Robot::limits.size()) && (Robot::gravity.size() == 3);
+
+/// \brief A serial chain of `Robot::links.size()` joints with a mount and a tool transform.
+///
+/// The description (D-H rows, masses, limits) is compile-time; the two transforms are set at setup
+/// and copied into each `ChainState`. Invariant: both transforms are rigid (rotation orthonormal).
+/// Source: Craig, *Introduction to Robotics*, ch. 3 (modified D-H).
+template <RobotDescription Robot>
+class Chain {
+ public:
+  using RobotType = Robot;  ///< the constexpr description
+
+  static constexpr int dof = static_cast<int>(Robot::links.size());  ///< number of joints
+  static constexpr int base = 0;                                     ///< body index of the base
+  static constexpr int flange = dof + 1;      ///< body index of the flange frame
+  static constexpr int tool = dof + 2;        ///< body index of the tool frame
+  static constexpr int body_count = dof + 3;  ///< bodies: base, links 1..dof, flange, tool
+
+  using JointVector = Eigen::Matrix<double, dof, 1>;  ///< one value per joint [rad or m]
+  /// Geometric Jacobian: rows 0-2 linear velocity [m/s], rows 3-5 angular velocity [rad/s].
+  using Jacobian = Eigen::Matrix<double, 6, dof>;
+
+  Isometry3 T_world_base = Isometry3::Identity();   ///< mount: pose of base frame 0 in the world
+  Isometry3 T_flange_tool = Isometry3::Identity();  ///< tool: pose of the tool frame in the flange
+
+  /// \brief The documented mounting's gravity in base frame 0, `Robot::gravity` [m/s^2].
+  [[nodiscard]] static Vector3 gravity_base() noexcept {
+    return {Robot::gravity[0], Robot::gravity[1], Robot::gravity[2]};
+  }
+
+  /// \brief Gravity of the documented mounting expressed in the world frame through
+  /// `T_world_base` [m/s^2].
+  [[nodiscard]] Vector3 gravity_world() const noexcept {
+    return T_world_base.linear() * gravity_base();
+  }
+
+  /// \brief Type of joint `joint` (1 .. dof).
+  [[nodiscard]] static constexpr JointType joint_type(int joint) noexcept {
+    return Robot::links[static_cast<std::size_t>(joint - 1)].type;
+  }
+};
+
+}  // namespace forcesense

@@ -1,0 +1,211 @@
+/// \file
+/// \brief `ChainState`: every frame, joint axis, joint origin and CoG of a chain for one joint
+/// vector, computed once per cycle by `update()`; every kinematics and dynamics function reads it.
+#pragma once
+
+#include <array>
+#include <cstddef>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <forcesense/chain/chain.hpp>
+#include <forcesense/core/spatial.hpp>
+#include <forcesense/core/status.hpp>
+#include <forcesense/detail/chain/compose.hpp>
+#include <forcesense/detail/chain/unroll.hpp>
+
+namespace forcesense {
+
+/// \brief Per-cycle kinematic workspace of a `Chain` (pinocchio's Data): the pose of every body
+/// in base frame 0 and the CoG of every link in base frame 0, for the joint vector last given to
+/// `update()`.
+///
+/// Invariants:
+/// - `valid()` is true exactly when the last `update()` received a finite joint vector; a newly
+///   constructed state is invalid.
+/// - When valid, `T_base_body(b)` is the pose of body b for `q()` (Craig eq. 3.6 chained), with
+///   `T_base_body(0)` the identity, and `cog_base(i) = T_base_body(i) * Robot::masses[i-1].cog`.
+/// - When invalid (fail-safe): `q()` is zero, every pose is the identity and every CoG, axis and
+///   origin reads as if the chain were at the identity (axes (0,0,1), origins and CoGs zero); all
+///   values are finite. Every kinematics and dynamics function given an invalid state writes zeros
+///   to its outputs and returns false. Callers must check the return value of `update()`.
+///
+/// \tparam ChainT a `Chain<Robot>`
+template <class ChainT>
+class ChainState {
+ public:
+  using ChainType = ChainT;                              ///< the chain type
+  using RobotType = typename ChainT::RobotType;          ///< the constexpr description
+  using JointVector = typename ChainT::JointVector;      ///< one value per joint [rad or m]
+  static constexpr int dof = ChainT::dof;                ///< number of joints
+  static constexpr int body_count = ChainT::body_count;  ///< base, links, flange, tool
+
+  /// \brief A state for `chain` (its mount and tool are copied), invalid until `update()`.
+  /// \param[in] chain the chain whose mount and tool transforms this state uses
+  explicit ChainState(const ChainT& chain = ChainT{}) noexcept : chain_(chain) { invalidate(); }
+
+  /// \brief Computes every frame and CoG for joint vector `q`: each joint's sine and cosine once,
+  /// then one folded D-H step per link (Craig eq. 3.6), the flange, the tool and the CoGs.
+  /// \param[in] q joint values (dim dof) [rad for revolute, m for prismatic joints]
+  /// \return true when `q` is finite; false when it holds NaN or Inf, in which case the state is
+  ///         set to the documented fail-safe (`valid()` false, identity poses, zero outputs).
+  /// \note Real-time: noexcept, no allocation.
+  bool update(const JointVector& q) noexcept {
+    if (!q.allFinite()) {
+      invalidate();
+      return false;
+    }
+    q_ = q;
+    constexpr DhLink base_row = detail::base_row<RobotType>();
+    // Frame preceding joint 1: the base itself, or the fixed `Robot::base` row beyond it.
+    if constexpr (detail::is_identity_row(base_row)) {
+      compose_links(T_base_body_[0]);
+    } else {
+      Isometry3 T_base_pre = Isometry3::Identity();
+      detail::compose_dh<detail::BaseRow<RobotType>, true>(T_base_body_[0], 0.0, T_base_pre);
+      compose_links(T_base_pre);
+    }
+    constexpr auto n = static_cast<std::size_t>(dof);
+    if constexpr (detail::is_identity_row(RobotType::flange)) {
+      T_base_body_[n + 1] = T_base_body_[n];
+    } else {
+      detail::compose_dh<detail::FlangeRow<RobotType>, true>(T_base_body_[n], 0.0,
+                                                             T_base_body_[n + 1]);
+    }
+    detail::compose_rigid(T_base_body_[n + 1], chain_.T_flange_tool, T_base_body_[n + 2]);
+    detail::static_for<n>([&](auto i) {
+      constexpr std::size_t k = decltype(i)::value;
+      constexpr LinkMass m = RobotType::masses[k];
+      const Isometry3& T = T_base_body_[k + 1];
+      if constexpr (m.cog[0] == 0.0 && m.cog[1] == 0.0 && m.cog[2] == 0.0) {
+        cog_base_[k + 1] = T.translation();
+      } else {
+        Vector3 c = T.translation();
+        if constexpr (m.cog[0] != 0.0) {
+          c += m.cog[0] * T.linear().col(0);
+        }
+        if constexpr (m.cog[1] != 0.0) {
+          c += m.cog[1] * T.linear().col(1);
+        }
+        if constexpr (m.cog[2] != 0.0) {
+          c += m.cog[2] * T.linear().col(2);
+        }
+        cog_base_[k + 1] = c;
+      }
+    });
+    valid_ = true;
+    return true;
+  }
+
+  /// \brief True when the last `update()` succeeded (see the class invariants).
+  [[nodiscard]] bool valid() const noexcept { return valid_; }
+
+  /// \brief The chain (mount and tool) this state uses.
+  [[nodiscard]] const ChainT& chain() const noexcept { return chain_; }
+
+  /// \brief Replaces the tool transform; the tool pose is recomputed at once when valid.
+  /// \param[in] T_flange_tool pose of the tool frame in the flange frame (rigid)
+  /// \note Real-time: noexcept, no allocation.
+  void set_tool(const Isometry3& T_flange_tool) noexcept {
+    chain_.T_flange_tool = T_flange_tool;
+    if (valid_) {
+      constexpr auto n = static_cast<std::size_t>(dof);
+      detail::compose_rigid(T_base_body_[n + 1], chain_.T_flange_tool, T_base_body_[n + 2]);
+    }
+  }
+
+  /// \brief Replaces the mount transform (used by `T_world_body` and world-frame outputs).
+  /// \param[in] T_world_base pose of base frame 0 in the world frame (rigid)
+  /// \note Real-time: noexcept, no allocation.
+  void set_mount(const Isometry3& T_world_base) noexcept { chain_.T_world_base = T_world_base; }
+
+  /// \brief The joint vector of the last successful update (zero when invalid) [rad or m].
+  [[nodiscard]] const JointVector& q() const noexcept { return q_; }
+
+  /// \brief Pose of body `body` in base frame 0 (body indices: see chain.hpp).
+  /// \param[in] body 0 .. dof + 2; out of range is a programming error and aborts
+  /// \return T_base_body; the identity when the state is invalid
+  /// \note Real-time: noexcept, no allocation.
+  [[nodiscard]] const Isometry3& T_base_body(int body) const noexcept {
+    FORCESENSE_ASSERT(body >= 0 && body < body_count, "ChainState: body index out of range");
+    return T_base_body_[static_cast<std::size_t>(body)];
+  }
+
+  /// \brief Pose of body `body` in the world frame: `chain().T_world_base * T_base_body(body)`.
+  /// \param[in] body 0 .. dof + 2
+  /// \return T_world_body (the mount when the state is invalid)
+  /// \note Real-time: noexcept, no allocation.
+  [[nodiscard]] Isometry3 T_world_body(int body) const noexcept {
+    Isometry3 T;
+    detail::compose_rigid(chain_.T_world_base, T_base_body(body), T);
+    T.makeAffine();
+    return T;
+  }
+
+  /// \brief Unit axis z_i of joint `joint` in base frame 0.
+  /// \param[in] joint 1 .. dof
+  /// \return z of D-H frame `joint` [unitless]
+  /// \note Real-time: noexcept, no allocation.
+  [[nodiscard]] Vector3 axis_base(int joint) const noexcept {
+    FORCESENSE_ASSERT(joint >= 1 && joint <= dof, "ChainState: joint index out of range");
+    return T_base_body_[static_cast<std::size_t>(joint)].linear().col(2);
+  }
+
+  /// \brief Origin of D-H frame `joint` (a point on the joint's axis) in base frame 0 [m].
+  /// \param[in] joint 1 .. dof
+  /// \note Real-time: noexcept, no allocation.
+  [[nodiscard]] Vector3 origin_base(int joint) const noexcept {
+    FORCESENSE_ASSERT(joint >= 1 && joint <= dof, "ChainState: joint index out of range");
+    return T_base_body_[static_cast<std::size_t>(joint)].translation();
+  }
+
+  /// \brief CoG of link `link` in base frame 0 [m] (Robot::masses[link-1].cog moved by the link).
+  /// \param[in] link 1 .. dof
+  /// \note Real-time: noexcept, no allocation.
+  [[nodiscard]] const Vector3& cog_base(int link) const noexcept {
+    FORCESENSE_ASSERT(link >= 1 && link <= dof, "ChainState: link index out of range");
+    return cog_base_[static_cast<std::size_t>(link)];
+  }
+
+  /// \brief All body poses, indexed by body (0 .. dof + 2); for unrolled algorithms.
+  [[nodiscard]] const std::array<Isometry3, static_cast<std::size_t>(body_count)>& poses()
+      const noexcept {
+    return T_base_body_;
+  }
+
+  /// \brief All link CoGs in base frame 0, indexed by link (entry 0 is zero) [m].
+  [[nodiscard]] const std::array<Vector3, static_cast<std::size_t>(dof + 1)>& cogs()
+      const noexcept {
+    return cog_base_;
+  }
+
+ private:
+  void compose_links(const Isometry3& T_base_pre) noexcept {
+    detail::static_for<static_cast<std::size_t>(dof)>([&](auto i) {
+      constexpr std::size_t k = decltype(i)::value;
+      const Isometry3& prev = k == 0 ? T_base_pre : T_base_body_[k];
+      detail::compose_dh<detail::LinkRow<RobotType, k>>(prev, q_[static_cast<Eigen::Index>(k)],
+                                                        T_base_body_[k + 1]);
+    });
+  }
+
+  void invalidate() noexcept {
+    valid_ = false;
+    q_.setZero();
+    for (auto& T : T_base_body_) {
+      T.setIdentity();
+    }
+    for (auto& c : cog_base_) {
+      c.setZero();
+    }
+  }
+
+  ChainT chain_;
+  JointVector q_;
+  std::array<Isometry3, static_cast<std::size_t>(body_count)> T_base_body_;
+  std::array<Vector3, static_cast<std::size_t>(dof + 1)> cog_base_;
+  bool valid_ = false;
+};
+
+}  // namespace forcesense
