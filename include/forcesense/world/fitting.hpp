@@ -19,11 +19,22 @@
 ///     parameterisation named in each result type.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
+#include <cstdio>
+#include <limits>
+#include <numbers>
 #include <span>
 #include <string>
+#include <utility>
+#include <vector>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
+#include <Eigen/SVD>
 
 #include <forcesense/core/status.hpp>
 
@@ -157,7 +168,7 @@ struct CircleFitOptions {
   /// A radius above this multiple of the points' RMS spread means the data are effectively
   /// straight; the fit is refused as degenerate (dimensionless).
   double max_radius_ratio = 1e6;
-  int max_iterations = 100;       ///< Levenberg-Marquardt iteration limit (geometric, prior)
+  int max_iterations = 1000;      ///< Levenberg-Marquardt iteration limit (geometric, prior)
   double step_tolerance = 1e-12;  ///< LM stops when a step is below this times the radius
 };
 
@@ -307,54 +318,1152 @@ struct PolynomialFit {
   [[nodiscard]] Eigen::VectorXd power_coefficients() const;
 };
 
-/// \brief Line in 2-D by total least squares.
-/// \param[in] points the points [m], >= 2 with non-zero weight (>= 3 when `options.point_sd` is 0)
-/// \param[in] weights empty (all 1) or one finite weight >= 0 per point (dimensionless)
+namespace detail {
+
+/// Formats a number for error messages ("1.23e-07").
+inline std::string fit_num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return std::string(buf);
+}
+
+/// Weighted first and second moments of a point set (two passes: centroid, then scatter).
+template <int D>
+struct FitMoments {
+  Eigen::Matrix<double, D, 1> centroid = Eigen::Matrix<double, D, 1>::Zero();
+  Eigen::Matrix<double, D, D> scatter = Eigen::Matrix<double, D, D>::Zero();  // Σ w q qᵀ
+  double weight_sum = 0.0;
+  std::size_t count = 0;  // points with non-zero weight
+};
+
+/// Checks points and weights and returns their moments; `what` names the fit in messages.
+template <int D>
+Expected<FitMoments<D>> fit_moments(std::span<const Eigen::Matrix<double, D, 1>> points,
+                                    std::span<const double> weights,
+                                    const char* what) {
+  if (!weights.empty() && weights.size() != points.size()) {
+    return make_error(Errc::invalid_argument, std::string(what) + ": " +
+                                                  std::to_string(weights.size()) + " weights for " +
+                                                  std::to_string(points.size()) +
+                                                  " points; give one weight per point or none");
+  }
+  FitMoments<D> m;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (!points[i].allFinite()) {
+      return make_error(Errc::not_finite,
+                        std::string(what) + ": point " + std::to_string(i) + " holds NaN or Inf");
+    }
+    const double w = weights.empty() ? 1.0 : weights[i];
+    if (!std::isfinite(w) || w < 0.0) {
+      return make_error(std::isfinite(w) ? Errc::invalid_argument : Errc::not_finite,
+                        std::string(what) + ": weight " + std::to_string(i) + " = " + fit_num(w) +
+                            " (weights must be finite and >= 0)");
+    }
+    if (w > 0.0) {
+      m.centroid += w * points[i];
+      m.weight_sum += w;
+      ++m.count;
+    }
+  }
+  if (m.count == 0) {
+    return m;
+  }
+  m.centroid /= m.weight_sum;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const double w = weights.empty() ? 1.0 : weights[i];
+    if (w > 0.0) {
+      const Eigen::Matrix<double, D, 1> q = points[i] - m.centroid;
+      m.scatter.noalias() += w * q * q.transpose();
+    }
+  }
+  return m;
+}
+
+/// Checks the shared options of the line and plane fits.
+inline Status check_fit_options(const FitOptions& o, const char* what) {
+  if (!(std::isfinite(o.point_sd) && o.point_sd >= 0.0) ||
+      !(std::isfinite(o.coincident_tolerance) && o.coincident_tolerance >= 0.0) ||
+      !(std::isfinite(o.singular_ratio_threshold) && o.singular_ratio_threshold >= 0.0 &&
+        o.singular_ratio_threshold < 1.0)) {
+    return make_error(Errc::invalid_argument,
+                      std::string(what) +
+                          ": options need point_sd >= 0, coincident_tolerance >= 0 and "
+                          "0 <= singular_ratio_threshold < 1");
+  }
+  return {};
+}
+
+/// Count check shared by the line and plane fits: `params` parameters, `per_point` residual
+/// components per point.
+inline Status check_fit_count(std::size_t count,
+                              std::size_t minimum,
+                              std::size_t params,
+                              std::size_t per_point,
+                              double point_sd,
+                              const char* what) {
+  if (count < minimum) {
+    return make_error(Errc::too_few_samples,
+                      std::string(what) + " needs >= " + std::to_string(minimum) +
+                          " points with non-zero weight; got " + std::to_string(count));
+  }
+  if (point_sd == 0.0 && count * per_point <= params) {
+    return make_error(Errc::too_few_samples,
+                      std::string(what) + ": " + std::to_string(count) +
+                          " points determine the fit exactly and leave no residual to estimate "
+                          "its uncertainty; give options.point_sd or at least " +
+                          std::to_string(params / per_point + 1) + " points");
+  }
+  return {};
+}
+
+/// Coincidence check: RMS distance of the points from their centroid against the tolerance.
+template <int D>
+Status check_spread(const FitMoments<D>& m, double tolerance, const char* what) {
+  const double spread = std::sqrt(std::max(0.0, m.scatter.trace()) / m.weight_sum);
+  if (!(spread > tolerance)) {
+    return make_error(Errc::degenerate, std::string(what) +
+                                            ": the points coincide (RMS distance from their "
+                                            "centroid " +
+                                            fit_num(spread) + " m <= coincident_tolerance " +
+                                            fit_num(tolerance) + " m)");
+  }
+  return {};
+}
+
+/// Noise variance: known, or the weighted residual sum over the degrees of freedom.
+inline double fit_variance(double point_sd, double weighted_rss, double dof) {
+  return point_sd > 0.0 ? point_sd * point_sd : std::max(0.0, weighted_rss) / dof;
+}
+
+/// Geometric residuals |p_i - c| - r and their Jacobian with respect to (cx, cy, r).
+inline void circle_residuals(std::span<const Eigen::Vector2d> points,
+                             const Eigen::Vector2d& c,
+                             double r,
+                             Eigen::VectorXd& d,
+                             Eigen::MatrixXd& J) {
+  const auto n = static_cast<Eigen::Index>(points.size());
+  d.resize(n);
+  J.resize(n, 3);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Vector2d v = points[static_cast<std::size_t>(i)] - c;
+    const double rho = v.norm();
+    d(i) = rho - r;
+    // A point at the centre has no radial direction; any unit vector is a valid subgradient.
+    const Eigen::Vector2d u = rho > 0.0 ? Eigen::Vector2d(v / rho) : Eigen::Vector2d::UnitX();
+    J(i, 0) = -u.x();
+    J(i, 1) = -u.y();
+    J(i, 2) = -1.0;
+  }
+}
+
+/// Algebraic circle A z + B x + C y + D = 0 (z = x² + y²) to centre and radius.
+inline bool algebraic_to_circle(const Eigen::Vector4d& a, Eigen::Vector2d& centre, double& radius) {
+  const double disc = a(1) * a(1) + a(2) * a(2) - 4.0 * a(0) * a(3);
+  if (!(std::abs(a(0)) > 0.0) || !(disc > 0.0)) {
+    return false;
+  }
+  centre = Eigen::Vector2d(-a(1), -a(2)) / (2.0 * a(0));
+  radius = std::sqrt(disc) / (2.0 * std::abs(a(0)));
+  return centre.allFinite() && std::isfinite(radius);
+}
+
+/// Pratt and Hyper: minimise aᵀMa subject to aᵀNa = 1 through the SVD of the data matrix
+/// X = U S Vᵀ, Y = V S Vᵀ, the eigenvector b of Y N⁻¹ Y with the smallest positive eigenvalue and
+/// a = Y⁻¹ b (Chernov's PrattSVD/HyperSVD; Al-Sharadqah and Chernov 2009, section 7).
+inline Eigen::Vector4d constrained_algebraic(const Eigen::MatrixXd& X,
+                                             const Eigen::Matrix4d& Ninv) {
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(X, Eigen::ComputeThinV);
+  const Eigen::Vector4d s = svd.singularValues();
+  const Eigen::Matrix4d V = svd.matrixV();
+  if (s(3) < 1e-12 * s(0)) {
+    return V.col(3);  // the points lie exactly on a circle: the null vector is the answer
+  }
+  const Eigen::Matrix4d Y = V * s.asDiagonal() * V.transpose();
+  const Eigen::Matrix4d K = Y * Ninv * Y;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(0.5 * (K + K.transpose()));
+  Eigen::Index pick = 1;  // N has exactly one negative eigenvalue, so this is the least positive
+  for (Eigen::Index k = 0; k < 4; ++k) {
+    if (eig.eigenvalues()(k) > 0.0) {
+      pick = k;
+      break;
+    }
+  }
+  const Eigen::Vector4d b = eig.eigenvectors().col(pick);
+  return V * (s.cwiseInverse().asDiagonal() * (V.transpose() * b));
+}
+
+/// Algebraic circle fit of centred, scaled points u_i (RMS distance 1 from the origin).
+inline bool algebraic_circle(const std::vector<Eigen::Vector2d>& u,
+                             CircleMethod method,
+                             Eigen::Vector2d& centre,
+                             double& radius) {
+  const auto n = static_cast<Eigen::Index>(u.size());
+  Eigen::MatrixXd X(n, 4);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Vector2d& p = u[static_cast<std::size_t>(i)];
+    X(i, 0) = p.squaredNorm();
+    X(i, 1) = p.x();
+    X(i, 2) = p.y();
+    X(i, 3) = 1.0;
+  }
+  Eigen::Vector4d a;
+  switch (method) {
+    case CircleMethod::kasa: {
+      // A = 1: least squares B x + C y + D = -z.
+      const Eigen::Vector3d bcd = X.rightCols<3>().colPivHouseholderQr().solve(-X.col(0));
+      a << 1.0, bcd;
+      break;
+    }
+    case CircleMethod::pratt: {
+      Eigen::Matrix4d Ninv = Eigen::Matrix4d::Zero();  // inverse of Pratt's B²+C²-4AD form
+      Ninv(0, 3) = Ninv(3, 0) = -0.5;
+      Ninv(1, 1) = Ninv(2, 2) = 1.0;
+      a = constrained_algebraic(X, Ninv);
+      break;
+    }
+    case CircleMethod::taubin: {
+      // Centred data: D = -mean(z) A; with A' = 2 sqrt(mean z) A the constraint is |(A',B,C)| = 1,
+      // so the answer is the last right singular vector of [(z - z̄)/(2 sqrt z̄), x, y].
+      const double zmean = X.col(0).mean();
+      Eigen::MatrixXd Z(n, 3);
+      Z.col(0) = (X.col(0).array() - zmean) / (2.0 * std::sqrt(zmean));
+      Z.col(1) = X.col(1);
+      Z.col(2) = X.col(2);
+      const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Z, Eigen::ComputeThinV);
+      const Eigen::Vector3d v = svd.matrixV().col(2);
+      const double A = v(0) / (2.0 * std::sqrt(zmean));
+      a << A, v(1), v(2), -zmean * A;
+      break;
+    }
+    case CircleMethod::hyper:
+    case CircleMethod::geometric: {
+      // Hyper's constraint matrix for centred data is [[8z̄,0,0,2],[0,1,0,0],[0,0,1,0],[2,0,0,0]].
+      const double zmean = X.col(0).mean();
+      Eigen::Matrix4d Ninv = Eigen::Matrix4d::Zero();
+      Ninv(0, 3) = Ninv(3, 0) = 0.5;
+      Ninv(1, 1) = Ninv(2, 2) = 1.0;
+      Ninv(3, 3) = -2.0 * zmean;
+      a = constrained_algebraic(X, Ninv);
+      break;
+    }
+  }
+  return algebraic_to_circle(a, centre, radius);
+}
+
+/// Levenberg-Marquardt on the geometric residuals, in scaled coordinates (spread 1).
+/// Returns the number of iterations, or -1 when not converged, -2 when the radius ran away.
+inline int geometric_circle(const std::vector<Eigen::Vector2d>& u,
+                            Eigen::Vector2d& centre,
+                            double& radius,
+                            const CircleFitOptions& options) {
+  Eigen::VectorXd d;
+  Eigen::MatrixXd J;
+  circle_residuals(u, centre, radius, d, J);
+  double cost = d.squaredNorm();
+  double lambda = 1e-3;
+  for (int iter = 1; iter <= options.max_iterations; ++iter) {
+    const Eigen::Matrix3d H = J.transpose() * J;
+    const Eigen::Vector3d g = J.transpose() * d;
+    bool accepted = false;
+    while (!accepted) {
+      Eigen::Matrix3d Hl = H;
+      Hl.diagonal() += lambda * H.diagonal().cwiseMax(1e-12);
+      const Eigen::Vector3d step = Hl.ldlt().solve(-g);
+      const Eigen::Vector2d c_new = centre + step.head<2>();
+      const double r_new = radius + step(2);
+      Eigen::VectorXd d_new;
+      Eigen::MatrixXd J_new;
+      circle_residuals(u, c_new, r_new, d_new, J_new);
+      const double cost_new = d_new.squaredNorm();
+      if (step.allFinite() && r_new > 0.0 && cost_new <= cost) {
+        accepted = true;
+        centre = c_new;
+        radius = r_new;
+        d = std::move(d_new);
+        J = std::move(J_new);
+        const bool small = step.norm() <= options.step_tolerance * (1.0 + radius);
+        const bool flat = cost - cost_new <= 1e-15 * cost;
+        cost = cost_new;
+        lambda = std::max(lambda * 0.1, 1e-12);
+        if (radius > options.max_radius_ratio) {
+          return -2;
+        }
+        if (small || flat) {
+          return iter;
+        }
+      } else {
+        lambda *= 10.0;
+        if (lambda > 1e12) {
+          return iter;  // no descent left at machine precision: this is the minimum
+        }
+      }
+    }
+  }
+  return -1;
+}
+
+/// Fills rms, sigma and covariance of a 2-D circle from its geometric residuals.
+inline Status circle_statistics(std::span<const Eigen::Vector2d> points,
+                                CircleFit& fit,
+                                double point_sd) {
+  Eigen::VectorXd d;
+  Eigen::MatrixXd J;
+  circle_residuals(points, fit.centre, fit.radius, d, J);
+  const double n = static_cast<double>(points.size());
+  const double rss = d.squaredNorm();
+  fit.rms = std::sqrt(rss / n);
+  const double var = fit_variance(point_sd, rss, n - 3.0);
+  fit.sigma = std::sqrt(var);
+  // SVD of J itself rather than of JᵀJ: near-straight arcs have huge but honest covariances
+  // that squaring the condition number would lose.
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeThinV);
+  const Eigen::Vector3d s = svd.singularValues();
+  if (!(s(2) > 1e-10 * s(0))) {
+    return make_error(Errc::ill_conditioned,
+                      "circle fit: the residual Jacobian is singular (smallest/largest singular "
+                      "value " +
+                          fit_num(s(2) / s(0)) +
+                          " <= 1e-10); centre and radius are not determined");
+  }
+  const Eigen::Matrix3d Vs = svd.matrixV() * s.cwiseInverse().asDiagonal();
+  fit.covariance = var * Vs * Vs.transpose();
+  fit.covariance = 0.5 * (fit.covariance + fit.covariance.transpose()).eval();
+  return {};
+}
+
+}  // namespace detail
+
+/// \brief Line in 2-D by total least squares (the principal axis of the weighted scatter).
+///
+/// The direction is the eigenvector of the largest eigenvalue λ_1 of S = Σ w_i q_i q_iᵀ
+/// (q_i = p_i - centroid). Covariance (first order, errors in both coordinates):
+/// var(offset) = σ²/Σw, var(angle) = σ² λ_1/(λ_1 - λ_2)², with σ² = λ_2/(n - 2) unless
+/// `options.point_sd` is given.
+/// \param[in] points the points [m]: >= 2 with non-zero weight (>= 3 when `options.point_sd` is 0)
+/// \param[in] weights empty (all 1) or one finite weight >= 0 per point (relative inverse
+///   variances, dimensionless); zero-weight points are ignored
 /// \param[in] options tolerances and known noise
-/// \return the line, or: `not_finite` (a NaN/Inf coordinate or weight, index given),
-///   `invalid_argument` (weights size mismatch, negative weight, bad options), `too_few_samples`,
+/// \return the line, or an error: `not_finite` (a NaN/Inf coordinate or weight, index given),
+///   `invalid_argument` (weight count, negative weight, bad options), `too_few_samples`,
 ///   `degenerate` (coincident points: RMS spread vs `coincident_tolerance`; no preferred
 ///   direction: (s_1 - s_2)/s_1 of the centred singular values vs `singular_ratio_threshold`).
-Expected<Line2Fit> fit_line(std::span<const Eigen::Vector2d> points,
-                            std::span<const double> weights = {},
-                            const FitOptions& options = {});
+inline Expected<Line2Fit> fit_line(std::span<const Eigen::Vector2d> points,
+                                   std::span<const double> weights = {},
+                                   const FitOptions& options = {}) {
+  constexpr const char* what = "2-D line fit";
+  if (Status s = detail::check_fit_options(options, what); !s) {
+    return s.error();
+  }
+  auto m = detail::fit_moments<2>(points, weights, what);
+  if (!m) {
+    return m.error();
+  }
+  if (Status s = detail::check_fit_count(m->count, 2, 2, 1, options.point_sd, what); !s) {
+    return s.error();
+  }
+  if (Status s = detail::check_spread(*m, options.coincident_tolerance, what); !s) {
+    return s.error();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(m->scatter);
+  const double l2 = std::max(0.0, eig.eigenvalues()(0));
+  const double l1 = eig.eigenvalues()(1);
+  const double s1 = std::sqrt(l1);
+  const double gap = (s1 - std::sqrt(l2)) / s1;
+  if (!(gap >= options.singular_ratio_threshold) || !(l1 > l2)) {
+    return make_error(Errc::degenerate,
+                      std::string(what) +
+                          ": the points have no preferred direction ((s1 - s2)/s1 = " +
+                          detail::fit_num(gap) + " < singular_ratio_threshold " +
+                          detail::fit_num(options.singular_ratio_threshold) + ")");
+  }
+  Line2Fit fit;
+  fit.point = m->centroid;
+  fit.direction = eig.eigenvectors().col(1).normalized();
+  fit.normal = Eigen::Vector2d(-fit.direction.y(), fit.direction.x());
+  fit.count = m->count;
+  fit.rms = std::sqrt(l2 / m->weight_sum);
+  fit.r_squared = 1.0 - l2 / (l1 + l2);
+  const double var =
+      detail::fit_variance(options.point_sd, l2, static_cast<double>(m->count) - 2.0);
+  fit.sigma = std::sqrt(var);
+  fit.covariance(0, 0) = var / m->weight_sum;
+  fit.covariance(1, 1) = var * l1 / ((l1 - l2) * (l1 - l2));
+  return fit;
+}
 
-/// \brief Line in 3-D by total least squares; as the 2-D version, failure on (s_1 - s_2)/s_1.
-Expected<Line3Fit> fit_line(std::span<const Eigen::Vector3d> points,
-                            std::span<const double> weights = {},
-                            const FitOptions& options = {});
+/// \brief Line in 3-D by total least squares (the principal axis of the weighted scatter).
+///
+/// Eigenvalues λ_1 >= λ_2 >= λ_3 of the scatter; direction = eigenvector of λ_1, `basis` = those
+/// of λ_2 and λ_3. var(offset_k) = σ²/Σw, var(tilt_k) = σ² λ_1/(λ_1 - λ_k)², σ² =
+/// (λ_2 + λ_3)/(2n - 4) unless `options.point_sd` is given.
+/// \param[in] points the points [m]: >= 2 with non-zero weight (>= 3 when `options.point_sd` is 0)
+/// \param[in] weights empty (all 1) or one finite weight >= 0 per point (dimensionless)
+/// \param[in] options tolerances and known noise
+/// \return the line, or the errors of the 2-D `fit_line`; `degenerate` when
+///   (s_1 - s_2)/s_1 < `singular_ratio_threshold` (no preferred direction).
+inline Expected<Line3Fit> fit_line(std::span<const Eigen::Vector3d> points,
+                                   std::span<const double> weights = {},
+                                   const FitOptions& options = {}) {
+  constexpr const char* what = "3-D line fit";
+  if (Status s = detail::check_fit_options(options, what); !s) {
+    return s.error();
+  }
+  auto m = detail::fit_moments<3>(points, weights, what);
+  if (!m) {
+    return m.error();
+  }
+  if (Status s = detail::check_fit_count(m->count, 2, 4, 2, options.point_sd, what); !s) {
+    return s.error();
+  }
+  if (Status s = detail::check_spread(*m, options.coincident_tolerance, what); !s) {
+    return s.error();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(m->scatter);
+  const Eigen::Vector3d l = eig.eigenvalues().cwiseMax(0.0);  // ascending
+  const double s1 = std::sqrt(l(2));
+  const double gap = (s1 - std::sqrt(l(1))) / s1;
+  if (!(gap >= options.singular_ratio_threshold) || !(l(2) > l(1))) {
+    return make_error(Errc::degenerate,
+                      std::string(what) +
+                          ": the points have no preferred direction ((s1 - s2)/s1 = " +
+                          detail::fit_num(gap) + " < singular_ratio_threshold " +
+                          detail::fit_num(options.singular_ratio_threshold) + ")");
+  }
+  Line3Fit fit;
+  fit.point = m->centroid;
+  fit.direction = eig.eigenvectors().col(2).normalized();
+  fit.basis.col(0) = eig.eigenvectors().col(1).normalized();
+  fit.basis.col(1) = fit.direction.cross(fit.basis.col(0)).normalized();
+  fit.count = m->count;
+  const double rss = l(0) + l(1);
+  fit.rms = std::sqrt(rss / m->weight_sum);
+  fit.r_squared = l(2) / l.sum();
+  const double var =
+      detail::fit_variance(options.point_sd, rss, 2.0 * static_cast<double>(m->count) - 4.0);
+  fit.sigma = std::sqrt(var);
+  fit.covariance(0, 0) = fit.covariance(1, 1) = var / m->weight_sum;
+  fit.covariance(2, 2) = var * l(2) / ((l(2) - l(1)) * (l(2) - l(1)));
+  fit.covariance(3, 3) = var * l(2) / ((l(2) - l(0)) * (l(2) - l(0)));
+  return fit;
+}
 
-/// \brief Plane by total least squares (SVD of the centred points).
-/// \return the plane, or the errors of `fit_line`, with `degenerate` for collinear points when
-///   s_2/s_1 < `singular_ratio_threshold`; needs >= 3 points (>= 4 when `point_sd` is 0).
-Expected<PlaneFit> fit_plane(std::span<const Eigen::Vector3d> points,
-                             std::span<const double> weights = {},
-                             const FitOptions& options = {});
+/// \brief Plane by total least squares: the normal is the least singular direction of the
+/// centred, weighted points.
+///
+/// Eigenvalues λ_1 >= λ_2 >= λ_3 of the scatter; normal = eigenvector of λ_3, `basis` = those of
+/// λ_1, λ_2. var(offset) = σ²/Σw, var(tilt toward basis col k) = σ² λ_k/(λ_k - λ_3)²,
+/// σ² = λ_3/(n - 3) unless `options.point_sd` is given.
+/// \param[in] points the points [m]: >= 3 with non-zero weight (>= 4 when `options.point_sd` is 0)
+/// \param[in] weights empty (all 1) or one finite weight >= 0 per point (dimensionless)
+/// \param[in] options tolerances and known noise
+/// \return the plane, or the errors of `fit_line`; `degenerate` for collinear points when
+///   s_2/s_1 < `singular_ratio_threshold`.
+inline Expected<PlaneFit> fit_plane(std::span<const Eigen::Vector3d> points,
+                                    std::span<const double> weights = {},
+                                    const FitOptions& options = {}) {
+  constexpr const char* what = "plane fit";
+  if (Status s = detail::check_fit_options(options, what); !s) {
+    return s.error();
+  }
+  auto m = detail::fit_moments<3>(points, weights, what);
+  if (!m) {
+    return m.error();
+  }
+  if (Status s = detail::check_fit_count(m->count, 3, 3, 1, options.point_sd, what); !s) {
+    return s.error();
+  }
+  if (Status s = detail::check_spread(*m, options.coincident_tolerance, what); !s) {
+    return s.error();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(m->scatter);
+  const Eigen::Vector3d l = eig.eigenvalues().cwiseMax(0.0);  // ascending
+  const double ratio = std::sqrt(l(1)) / std::sqrt(l(2));
+  if (!(ratio >= options.singular_ratio_threshold) || !(l(1) > l(0))) {
+    return make_error(
+        Errc::degenerate,
+        std::string(what) + ": the points are collinear (s2/s1 = " + detail::fit_num(ratio) +
+            " < singular_ratio_threshold " + detail::fit_num(options.singular_ratio_threshold) +
+            "); a plane needs three non-collinear points");
+  }
+  PlaneFit fit;
+  fit.point = m->centroid;
+  fit.basis.col(0) = eig.eigenvectors().col(2).normalized();
+  fit.basis.col(1) = eig.eigenvectors().col(1).normalized();
+  fit.normal = fit.basis.col(0).cross(fit.basis.col(1)).normalized();
+  fit.count = m->count;
+  fit.rms = std::sqrt(l(0) / m->weight_sum);
+  fit.r_squared = 1.0 - l(0) / l.sum();
+  const double var =
+      detail::fit_variance(options.point_sd, l(0), static_cast<double>(m->count) - 3.0);
+  fit.sigma = std::sqrt(var);
+  fit.covariance(0, 0) = var / m->weight_sum;
+  fit.covariance(1, 1) = var * l(2) / ((l(2) - l(0)) * (l(2) - l(0)));
+  fit.covariance(2, 2) = var * l(1) / ((l(1) - l(0)) * (l(1) - l(0)));
+  return fit;
+}
 
-/// \brief Circle in 2-D by the chosen method.
-Expected<CircleFit> fit_circle(std::span<const Eigen::Vector2d> points,
-                               CircleMethod method = CircleMethod::geometric,
-                               const CircleFitOptions& options = {});
+/// \brief Circle in 2-D by the chosen method (see the file's guide for which to use).
+///
+/// The points are centred on their centroid and scaled to unit RMS spread before any algebra
+/// (every method here is invariant to translation, rotation and scale). The algebraic methods
+/// follow Chernov's SVD-based codes (Al-Sharadqah and Chernov, "Error analysis for circle fitting
+/// algorithms", Electron. J. Stat. 3, 2009); `geometric` runs Levenberg-Marquardt on the
+/// orthogonal distances |p_i - c| - r from the `hyper` solution. Every result carries the
+/// geometric residual RMS and the first-order covariance sigma² (JᵀJ)⁻¹ at its estimate,
+/// sigma² = Σ d_i²/(n - 3) unless `options.point_sd` is given.
+/// \param[in] points the points [m]: >= 3 (>= 4 when `options.point_sd` is 0)
+/// \param[in] method the estimator
+/// \param[in] options tolerances, LM limits and known noise
+/// \return the circle, or an error: `not_finite` (index given), `invalid_argument` (bad options),
+///   `too_few_samples`, `degenerate` (coincident: RMS spread vs `coincident_tolerance`; collinear:
+///   s_2/s_1 of the centred points vs `collinear_ratio`; effectively straight: radius / RMS spread
+///   vs `max_radius_ratio`), `not_converged` (LM hit `max_iterations`), `ill_conditioned` (JᵀJ
+///   singular).
+inline Expected<CircleFit> fit_circle(std::span<const Eigen::Vector2d> points,
+                                      CircleMethod method = CircleMethod::geometric,
+                                      const CircleFitOptions& options = {}) {
+  const std::string what = std::string("circle fit (") + to_string(method) + ")";
+  if (!(std::isfinite(options.point_sd) && options.point_sd >= 0.0) ||
+      !(options.coincident_tolerance >= 0.0) || !(options.collinear_ratio >= 0.0) ||
+      !(options.max_radius_ratio > 1.0) || options.max_iterations < 1 ||
+      !(options.step_tolerance > 0.0)) {
+    return make_error(Errc::invalid_argument,
+                      what +
+                          ": options need point_sd >= 0, coincident_tolerance >= 0, "
+                          "collinear_ratio >= 0, max_radius_ratio > 1, max_iterations >= 1, "
+                          "step_tolerance > 0");
+  }
+  auto m = detail::fit_moments<2>(points, {}, what.c_str());
+  if (!m) {
+    return m.error();
+  }
+  if (Status s = detail::check_fit_count(m->count, 3, 3, 1, options.point_sd, what.c_str()); !s) {
+    return s.error();
+  }
+  if (Status s = detail::check_spread(*m, options.coincident_tolerance, what.c_str()); !s) {
+    return s.error();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(m->scatter);
+  const double ratio =
+      std::sqrt(std::max(0.0, eig.eigenvalues()(0))) / std::sqrt(eig.eigenvalues()(1));
+  if (!(ratio >= options.collinear_ratio)) {
+    return make_error(Errc::degenerate,
+                      what + ": the points are collinear (s2/s1 = " + detail::fit_num(ratio) +
+                          " < collinear_ratio " + detail::fit_num(options.collinear_ratio) + ")");
+  }
+  const double scale = std::sqrt(m->scatter.trace() / m->weight_sum);
+  std::vector<Eigen::Vector2d> u(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    u[i] = (points[i] - m->centroid) / scale;
+  }
+  Eigen::Vector2d c;
+  double r = 0.0;
+  const CircleMethod algebraic = method == CircleMethod::geometric ? CircleMethod::hyper : method;
+  const bool ok = detail::algebraic_circle(u, algebraic, c, r);
+  if (!ok || !(r <= options.max_radius_ratio)) {
+    return make_error(Errc::degenerate,
+                      what + ": the points are effectively straight (radius / RMS spread = " +
+                          (ok ? detail::fit_num(r) : std::string("inf")) + " > max_radius_ratio " +
+                          detail::fit_num(options.max_radius_ratio) + ")");
+  }
+  int iterations = 0;
+  if (method == CircleMethod::geometric) {
+    iterations = detail::geometric_circle(u, c, r, options);
+    if (iterations == -2) {
+      return make_error(Errc::degenerate,
+                        what + ": the orthogonal-distance fit ran to radius / RMS spread = " +
+                            detail::fit_num(r) + " > max_radius_ratio " +
+                            detail::fit_num(options.max_radius_ratio) +
+                            "; the points are effectively straight");
+    }
+    if (iterations < 0) {
+      return make_error(Errc::not_converged, what + ": Levenberg-Marquardt did not converge in " +
+                                                 std::to_string(options.max_iterations) +
+                                                 " iterations");
+    }
+  }
+  CircleFit fit;
+  fit.centre = m->centroid + scale * c;
+  fit.radius = scale * r;
+  fit.method = method;
+  fit.iterations = iterations;
+  fit.count = m->count;
+  if (Status s = detail::circle_statistics(points, fit, options.point_sd); !s) {
+    return s.error();
+  }
+  return fit;
+}
 
-/// \brief Circle in 3-D: plane first, then a 2-D circle in it.
-Expected<Circle3Fit> fit_circle(std::span<const Eigen::Vector3d> points,
-                                CircleMethod method = CircleMethod::geometric,
-                                const CircleFitOptions& options = {});
+/// \brief Circle in 3-D: `fit_plane` first, then the 2-D `fit_circle` of the points projected
+/// into the plane's `basis`.
+///
+/// `centre_covariance` = B Σ_c Bᵀ + var_n n nᵀ with Σ_c the in-plane centre covariance,
+/// B the plane basis and var_n = var(offset) + Σ_k var(tilt_k) x_k² the plane's uncertainty at
+/// the centre's in-plane coordinates x_k.
+/// \param[in] points the points [m]: >= 3 (>= 4 when `options.point_sd` is 0)
+/// \param[in] method the 2-D estimator used in the plane
+/// \param[in] options as for the 2-D fit; `collinear_ratio` also guards the plane fit
+/// \return the circle, or the errors of `fit_plane` and the 2-D `fit_circle`.
+inline Expected<Circle3Fit> fit_circle(std::span<const Eigen::Vector3d> points,
+                                       CircleMethod method = CircleMethod::geometric,
+                                       const CircleFitOptions& options = {}) {
+  FitOptions plane_options;
+  plane_options.point_sd = options.point_sd;
+  plane_options.coincident_tolerance = options.coincident_tolerance;
+  plane_options.singular_ratio_threshold = std::min(options.collinear_ratio, 0.5);
+  auto plane = fit_plane(points, {}, plane_options);
+  if (!plane) {
+    return Error{plane.code(), "3-D circle fit: " + plane.error().message};
+  }
+  std::vector<Eigen::Vector2d> q(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    q[i] = plane->basis.transpose() * (points[i] - plane->point);
+  }
+  auto circle = fit_circle(q, method, options);
+  if (!circle) {
+    return Error{circle.code(), "3-D circle fit: " + circle.error().message};
+  }
+  Circle3Fit fit;
+  fit.plane = *plane;
+  fit.in_plane = *circle;
+  fit.normal = plane->normal;
+  fit.radius = circle->radius;
+  fit.centre = plane->point + plane->basis * circle->centre;
+  double sum = 0.0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const double h = plane->signed_distance(points[i]);
+    const double d = (q[i] - circle->centre).norm() - circle->radius;
+    sum += h * h + d * d;
+  }
+  fit.rms = std::sqrt(sum / static_cast<double>(points.size()));
+  const Eigen::Vector2d x = circle->centre;
+  const double var_n = plane->covariance(0, 0) + plane->covariance(1, 1) * x(0) * x(0) +
+                       plane->covariance(2, 2) * x(1) * x(1);
+  fit.centre_covariance = plane->basis * circle->centre_covariance() * plane->basis.transpose() +
+                          var_n * plane->normal * plane->normal.transpose();
+  return fit;
+}
 
-/// \brief Maximum a posteriori circle through a known point with a prior on the centre's
-/// direction.
-Expected<PriorCircleFit> fit_circle_with_prior(std::span<const Eigen::Vector2d> points,
-                                               const CirclePrior& prior,
-                                               const CircleFitOptions& options = {});
+namespace detail {
 
-/// \brief Polynomial y(x) of a fixed order by least squares.
-Expected<PolynomialFit> fit_polynomial(std::span<const double> x,
-                                       std::span<const double> y,
-                                       int order);
+/// The prior fit's unknowns: signed curvature κ [1/m], angle φ [rad], latch offset δ [m].
+struct PriorState {
+  double kappa = 0.0;
+  double phi = 0.0;
+  Eigen::Vector2d delta = Eigen::Vector2d::Zero();
+};
 
-/// \brief Polynomial y(x) with order escalation by R² and a penalty.
-Expected<PolynomialFit> fit_polynomial_escalating(std::span<const double> x,
-                                                  std::span<const double> y,
-                                                  const PolynomialOptions& options = {});
+/// Residual vector and Jacobian of the prior fit (see `fit_circle_with_prior`).
+inline void prior_residuals(std::span<const Eigen::Vector2d> points,
+                            const CirclePrior& prior,
+                            double phi0,
+                            double sigma_p,
+                            const PriorState& x,
+                            bool free_point,
+                            Eigen::VectorXd& e,
+                            Eigen::MatrixXd& J) {
+  const auto n = static_cast<Eigen::Index>(points.size());
+  const Eigen::Index np = free_point ? 4 : 2;
+  const Eigen::Index m = n + 1 + (free_point ? 2 : 0);
+  e.resize(m);
+  J.setZero(m, np);
+  const Eigen::Vector2d u(std::cos(x.phi), std::sin(x.phi));
+  const Eigen::Vector2d u_perp(-u.y(), u.x());
+  const Eigen::Vector2d p0 = prior.point + x.delta;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    // Signed distance to the circle through p0 with centre p0 + u/κ, in a form that stays smooth
+    // through κ = 0 (a straight line): e = N/(1 + D), N = κ|q|² - 2 q·u, D = |u - κ q|.
+    const Eigen::Vector2d q = points[static_cast<std::size_t>(i)] - p0;
+    const double qq = q.squaredNorm();
+    const double N = x.kappa * qq - 2.0 * q.dot(u);
+    const double D = std::max((u - x.kappa * q).norm(), 1e-300);
+    const double a = 1.0 / (1.0 + D) - x.kappa * N / (2.0 * D * (1.0 + D) * (1.0 + D));
+    e(i) = N / (1.0 + D) / sigma_p;
+    J(i, 0) = (qq * a - N * N / (2.0 * D * (1.0 + D) * (1.0 + D))) / sigma_p;
+    J(i, 1) = a * (-2.0 * q.dot(u_perp)) / sigma_p;
+    if (free_point) {
+      const Eigen::Vector2d dN_dq = 2.0 * x.kappa * q - 2.0 * u;
+      J(i, 2) = -a * dN_dq.x() / sigma_p;
+      J(i, 3) = -a * dN_dq.y() / sigma_p;
+    }
+  }
+  const double dphi = std::remainder(x.phi - phi0, 2.0 * std::numbers::pi);
+  e(n) = dphi / prior.direction_sd;
+  J(n, 1) = 1.0 / prior.direction_sd;
+  if (free_point) {
+    e(n + 1) = x.delta.x() / prior.point_sd;
+    e(n + 2) = x.delta.y() / prior.point_sd;
+    J(n + 1, 2) = 1.0 / prior.point_sd;
+    J(n + 2, 3) = 1.0 / prior.point_sd;
+  }
+}
+
+/// Levenberg-Marquardt for the prior fit; returns iterations or -1 when not converged.
+inline int prior_lm(std::span<const Eigen::Vector2d> points,
+                    const CirclePrior& prior,
+                    double phi0,
+                    double sigma_p,
+                    double length,
+                    bool free_point,
+                    PriorState& x,
+                    const CircleFitOptions& options) {
+  Eigen::VectorXd e;
+  Eigen::MatrixXd J;
+  prior_residuals(points, prior, phi0, sigma_p, x, free_point, e, J);
+  double cost = e.squaredNorm();
+  double lambda = 1e-3;
+  for (int iter = 1; iter <= options.max_iterations; ++iter) {
+    const Eigen::MatrixXd H = J.transpose() * J;
+    const Eigen::VectorXd g = J.transpose() * e;
+    bool accepted = false;
+    while (!accepted) {
+      Eigen::MatrixXd Hl = H;
+      Hl.diagonal() += lambda * H.diagonal().cwiseMax(1e-300);
+      const Eigen::VectorXd step = Hl.ldlt().solve(-g);
+      PriorState x_new = x;
+      x_new.kappa += step(0);
+      x_new.phi += step(1);
+      if (free_point) {
+        x_new.delta += step.tail<2>();
+      }
+      Eigen::VectorXd e_new;
+      Eigen::MatrixXd J_new;
+      prior_residuals(points, prior, phi0, sigma_p, x_new, free_point, e_new, J_new);
+      const double cost_new = e_new.squaredNorm();
+      if (step.allFinite() && cost_new <= cost) {
+        accepted = true;
+        x = x_new;
+        e = std::move(e_new);
+        J = std::move(J_new);
+        // Step size as a length: curvature times length², angle times length, offsets.
+        double size = std::abs(step(0)) * length * length + std::abs(step(1)) * length;
+        if (free_point) {
+          size += step.tail<2>().norm();
+        }
+        const bool flat = cost - cost_new <= 1e-15 * cost;
+        cost = cost_new;
+        lambda = std::max(lambda * 0.1, 1e-12);
+        if (size <= options.step_tolerance * length || flat) {
+          return iter;
+        }
+      } else {
+        lambda *= 10.0;
+        if (lambda > 1e12) {
+          return iter;
+        }
+      }
+    }
+  }
+  return -1;
+}
+
+}  // namespace detail
+
+/// \brief Maximum a posteriori circle through a known point with a Gaussian prior on the
+/// direction from that point to the centre: the door's hinge from a few degrees of opening.
+///
+/// Model (thesis 6.2.2.5, step 4 of the cabinet demonstration): the latch was first held at
+/// p0 = `prior.point` + δ; the centre is c = p0 + u(φ)/κ with u(φ) = (cos φ, sin φ) and signed
+/// curvature κ (κ > 0: centre along +u, κ < 0: along -u; κ = 0 is a straight path, so nearly
+/// straight data are handled smoothly). Unknowns (κ, φ) and, when `prior.point_sd > 0`, δ.
+/// Residuals: e_i = (signed distance of p_i from the circle)/σ_p for the data,
+/// (φ - φ0)/`direction_sd` for the prior (φ0 = angle of `prior.direction`, taken mod π so the
+/// side is not assumed), δ/`point_sd` for the latch measurement. Solved by Levenberg-Marquardt
+/// from φ = φ0, δ = 0 and the small-curvature algebraic κ = 2 Σ|q|²(q·u)/Σ|q|⁴; the covariance is
+/// the inverse of the posterior Gauss-Newton Hessian JᵀJ mapped to (centre, radius).
+/// σ_p is `options.point_sd` when given, else estimated from the data residuals with n - 2
+/// degrees of freedom and the fit repeated (up to 5 times, until σ_p changes by < 1 %).
+/// Do not repeat p0's measurement among `points` (it would count twice).
+///
+/// `side` is `left` when the centre lies counter-clockwise of `prior.facing` (cross product > 0,
+/// seen from +z of the fitting plane); `side_sigmas` = |κ|/sd(κ) says how sure that is (the
+/// data must curve visibly for the side to be known; below ~3 treat it as unknown).
+/// \param[in] points the arc points [m], p0 excluded: >= 2 (>= 3 when `options.point_sd` is 0)
+/// \param[in] prior the latch point, the centre direction up to sign, their uncertainties, and
+///   the facing direction that names the side
+/// \param[in] options known noise, tolerances and LM limits (as for `fit_circle`)
+/// \return the fit, or an error: `not_finite`, `invalid_argument` (direction or facing zero,
+///   `direction_sd` <= 0, `prior.point_sd` < 0, bad options), `too_few_samples`, `degenerate`
+///   (every point within `coincident_tolerance` of p0; or the path is effectively straight:
+///   radius / RMS distance of the points from p0 above `max_radius_ratio`), `not_converged`.
+inline Expected<PriorCircleFit> fit_circle_with_prior(std::span<const Eigen::Vector2d> points,
+                                                      const CirclePrior& prior,
+                                                      const CircleFitOptions& options = {}) {
+  const std::string what = "circle fit with prior";
+  if (!prior.point.allFinite() || !prior.direction.allFinite() || !prior.facing.allFinite() ||
+      !std::isfinite(prior.direction_sd) || !std::isfinite(prior.point_sd)) {
+    return make_error(Errc::not_finite, what + ": the prior holds NaN or Inf");
+  }
+  if (!(prior.direction.norm() > 0.0) || !(prior.facing.norm() > 0.0) ||
+      !(prior.direction_sd > 0.0) || !(prior.point_sd >= 0.0) ||
+      !(std::isfinite(options.point_sd) && options.point_sd >= 0.0) ||
+      !(options.max_radius_ratio > 1.0) || options.max_iterations < 1 ||
+      !(options.step_tolerance > 0.0)) {
+    return make_error(Errc::invalid_argument,
+                      what +
+                          ": needs non-zero direction and facing, direction_sd > 0, "
+                          "point_sd >= 0, and valid options");
+  }
+  auto m = detail::fit_moments<2>(points, {}, what.c_str());
+  if (!m) {
+    return m.error();
+  }
+  if (Status s = detail::check_fit_count(m->count, 2, 2, 1, options.point_sd, what.c_str()); !s) {
+    return s.error();
+  }
+  double length2 = 0.0;
+  for (const auto& p : points) {
+    length2 += (p - prior.point).squaredNorm();
+  }
+  const double length = std::sqrt(length2 / static_cast<double>(points.size()));
+  if (!(length > options.coincident_tolerance)) {
+    return make_error(Errc::degenerate,
+                      what + ": the points coincide with the latch point (RMS distance " +
+                          detail::fit_num(length) + " m <= coincident_tolerance " +
+                          detail::fit_num(options.coincident_tolerance) + " m)");
+  }
+  const double phi0 = std::atan2(prior.direction.y(), prior.direction.x());
+  const bool free_point = prior.point_sd > 0.0;
+  detail::PriorState x;
+  x.phi = phi0;
+  {
+    const Eigen::Vector2d u(std::cos(phi0), std::sin(phi0));
+    double num = 0.0;
+    double den = 0.0;
+    for (const auto& p : points) {
+      const Eigen::Vector2d q = p - prior.point;
+      num += 2.0 * q.squaredNorm() * q.dot(u);
+      den += q.squaredNorm() * q.squaredNorm();
+    }
+    x.kappa = num / den;
+  }
+  const detail::PriorState start = x;
+  const auto n_points = static_cast<Eigen::Index>(points.size());
+  const double n = static_cast<double>(points.size());
+  const bool estimate = !(options.point_sd > 0.0);
+  // Starting σ_p small makes the first pass a data-dominated fit, whose residuals then give σ_p.
+  double sigma_p = estimate ? 1e-3 * length : options.point_sd;
+  int iterations = 0;
+  Eigen::VectorXd e;
+  Eigen::MatrixXd J;
+  for (int pass = 0; pass < (estimate ? 6 : 1); ++pass) {
+    x = start;
+    iterations = detail::prior_lm(points, prior, phi0, sigma_p, length, free_point, x, options);
+    if (iterations < 0) {
+      return make_error(Errc::not_converged, what + ": Levenberg-Marquardt did not converge in " +
+                                                 std::to_string(options.max_iterations) +
+                                                 " iterations");
+    }
+    detail::prior_residuals(points, prior, phi0, sigma_p, x, free_point, e, J);
+    if (!estimate) {
+      break;
+    }
+    const double next = sigma_p * e.head(n_points).norm() / std::sqrt(n - 2.0);
+    if (!(next > 0.0) || std::abs(next - sigma_p) <= 0.01 * sigma_p) {
+      break;  // self-consistent (or an exact fit, where the prior alone sets the spread)
+    }
+    sigma_p = next;
+  }
+  const double radius = 1.0 / std::abs(x.kappa);
+  if (!(radius <= options.max_radius_ratio * length)) {
+    return make_error(
+        Errc::degenerate,
+        what +
+            ": the path is effectively straight (radius / RMS distance from the "
+            "latch point = " +
+            (std::isfinite(radius) ? detail::fit_num(radius / length) : std::string("inf")) +
+            " > max_radius_ratio " + detail::fit_num(options.max_radius_ratio) + ")");
+  }
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeThinV);
+  const Eigen::VectorXd sv = svd.singularValues();
+  if (!(sv(sv.size() - 1) > 1e-10 * sv(0))) {
+    return make_error(Errc::ill_conditioned,
+                      what +
+                          ": the posterior Jacobian is singular (smallest/largest singular "
+                          "value " +
+                          detail::fit_num(sv(sv.size() - 1) / sv(0)) + " <= 1e-10)");
+  }
+  const Eigen::MatrixXd Vs = svd.matrixV() * sv.cwiseInverse().asDiagonal();
+  const Eigen::MatrixXd P = Vs * Vs.transpose();  // posterior covariance of (κ, φ[, δ])
+  const Eigen::Vector2d u(std::cos(x.phi), std::sin(x.phi));
+  const Eigen::Vector2d u_perp(-u.y(), u.x());
+  // (cx, cy, r) as functions of (κ, φ, δ).
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(3, P.rows());
+  G.block<2, 1>(0, 0) = -u / (x.kappa * x.kappa);
+  G.block<2, 1>(0, 1) = u_perp / x.kappa;
+  G(2, 0) = -(x.kappa > 0.0 ? 1.0 : -1.0) / (x.kappa * x.kappa);
+  if (free_point) {
+    G.block<2, 2>(0, 2) = Eigen::Matrix2d::Identity();
+  }
+  PriorCircleFit fit;
+  fit.point = prior.point + x.delta;
+  fit.circle.centre = fit.point + u / x.kappa;
+  fit.circle.radius = radius;
+  fit.circle.method = CircleMethod::geometric;
+  fit.circle.iterations = iterations;
+  fit.circle.count = m->count;
+  fit.circle.sigma = sigma_p;
+  double rss = 0.0;
+  for (const auto& p : points) {
+    const double d = (p - fit.circle.centre).norm() - radius;
+    rss += d * d;
+  }
+  fit.circle.rms = std::sqrt(rss / n);
+  fit.circle.covariance = G * P * G.transpose();
+  fit.circle.covariance = 0.5 * (fit.circle.covariance + fit.circle.covariance.transpose()).eval();
+  const Eigen::Vector2d u0(std::cos(phi0), std::sin(phi0));
+  fit.signed_radius = (fit.circle.centre - fit.point).dot(u0) > 0.0 ? radius : -radius;
+  fit.angle = x.phi;
+  const Eigen::Vector2d to_centre = fit.circle.centre - fit.point;
+  const double cross = prior.facing.x() * to_centre.y() - prior.facing.y() * to_centre.x();
+  fit.side = cross > 0.0 ? HingeSide::left : HingeSide::right;
+  fit.side_sigmas = std::abs(x.kappa) / std::sqrt(std::max(P(0, 0), 1e-300));
+  fit.prior_residual = std::remainder(x.phi - phi0, 2.0 * std::numbers::pi) / prior.direction_sd;
+  return fit;
+}
+
+namespace detail {
+
+/// One least-squares polynomial of order k in the scaled variable t; false when rank-deficient.
+inline bool polynomial_order(const Eigen::VectorXd& t,
+                             const Eigen::VectorXd& y,
+                             int order,
+                             PolynomialFit& fit) {
+  const Eigen::Index n = t.size();
+  const Eigen::Index p = order + 1;
+  Eigen::MatrixXd V(n, p);
+  V.col(0).setOnes();
+  for (Eigen::Index k = 1; k < p; ++k) {
+    V.col(k) = V.col(k - 1).cwiseProduct(t);
+  }
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(V);
+  if (qr.rank() < p) {
+    return false;
+  }
+  fit.coefficients = qr.solve(y);
+  fit.order = order;
+  const double rss = (V * fit.coefficients - y).squaredNorm();
+  const double mean = y.mean();
+  const double tss = (y.array() - mean).square().sum();
+  const double nd = static_cast<double>(n);
+  const double pd = static_cast<double>(p);
+  fit.rms = std::sqrt(rss / nd);
+  fit.r_squared = tss > 0.0 ? 1.0 - rss / tss : 1.0;
+  fit.adjusted_r_squared = 1.0 - (1.0 - fit.r_squared) * (nd - 1.0) / (nd - pd);
+  // Floor the RSS so a noise-free fit gives a very low, finite criterion rather than -inf.
+  const double floor = std::max(tss, y.squaredNorm()) * 1e-28 + 1e-300;
+  const double ll = nd * std::log(std::max(rss, floor) / nd);
+  fit.bic = ll + pd * std::log(nd);
+  fit.aicc = ll + 2.0 * pd +
+             (nd - pd - 1.0 > 0.0 ? 2.0 * pd * (pd + 1.0) / (nd - pd - 1.0)
+                                  : std::numeric_limits<double>::max());
+  const double var = rss / (nd - pd);
+  fit.sigma = std::sqrt(var);
+  const Eigen::MatrixXd R = qr.matrixR().topLeftCorner(p, p);
+  const Eigen::MatrixXd Rinv =
+      R.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(p, p));
+  const Eigen::MatrixXd cov_z = var * Rinv * Rinv.transpose();
+  const auto& perm = qr.colsPermutation();
+  fit.covariance = perm * cov_z * perm.transpose();
+  return true;
+}
+
+/// Criterion value where smaller is better.
+inline double order_score(const PolynomialFit& f, OrderCriterion c) {
+  switch (c) {
+    case OrderCriterion::bic:
+      return f.bic;
+    case OrderCriterion::aicc:
+      return f.aicc;
+    case OrderCriterion::adjusted_r_squared:
+      return -f.adjusted_r_squared;
+  }
+  return f.bic;
+}
+
+/// Checks x and y and builds the scaled variable.
+inline Status polynomial_data(std::span<const double> x,
+                              std::span<const double> y,
+                              Eigen::VectorXd& t,
+                              Eigen::VectorXd& yv,
+                              double& offset,
+                              double& scale) {
+  if (x.size() != y.size()) {
+    return make_error(Errc::invalid_argument, "polynomial fit: " + std::to_string(x.size()) +
+                                                  " x values but " + std::to_string(y.size()) +
+                                                  " y values");
+  }
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (!std::isfinite(x[i]) || !std::isfinite(y[i])) {
+      return make_error(Errc::not_finite,
+                        "polynomial fit: sample " + std::to_string(i) + " holds NaN or Inf");
+    }
+  }
+  const auto n = static_cast<Eigen::Index>(x.size());
+  t.resize(n);
+  yv.resize(n);
+  double lo = std::numeric_limits<double>::max();
+  double hi = std::numeric_limits<double>::lowest();
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    lo = std::min(lo, x[i]);
+    hi = std::max(hi, x[i]);
+  }
+  offset = n > 0 ? 0.5 * (lo + hi) : 0.0;
+  scale = n > 0 && hi > lo ? 0.5 * (hi - lo) : 1.0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    t(i) = (x[static_cast<std::size_t>(i)] - offset) / scale;
+    yv(i) = y[static_cast<std::size_t>(i)];
+  }
+  return {};
+}
+
+}  // namespace detail
+
+inline double PolynomialFit::operator()(double x) const noexcept {
+  const double t = (x - x_offset) / x_scale;
+  double v = 0.0;
+  for (Eigen::Index k = coefficients.size() - 1; k >= 0; --k) {
+    v = v * t + coefficients(k);
+  }
+  return v;
+}
+
+inline double PolynomialFit::standard_error(double x) const {
+  const double t = (x - x_offset) / x_scale;
+  Eigen::VectorXd v(coefficients.size());
+  double tk = 1.0;
+  for (Eigen::Index k = 0; k < v.size(); ++k) {
+    v(k) = tk;
+    tk *= t;
+  }
+  return std::sqrt(std::max(0.0, v.dot(covariance * v)));
+}
+
+inline Eigen::VectorXd PolynomialFit::power_coefficients() const {
+  // Σ c_k ((x - o)/s)^k: expand each (x - o)^k binomially.
+  const Eigen::Index p = coefficients.size();
+  Eigen::VectorXd a = Eigen::VectorXd::Zero(p);
+  for (Eigen::Index k = 0; k < p; ++k) {
+    const double ck = coefficients(k) / std::pow(x_scale, static_cast<double>(k));
+    double binom = 1.0;  // C(k, j)
+    for (Eigen::Index j = 0; j <= k; ++j) {
+      a(j) += ck * binom * std::pow(-x_offset, static_cast<double>(k - j));
+      binom = binom * static_cast<double>(k - j) / static_cast<double>(j + 1);
+    }
+  }
+  return a;
+}
+
+/// \brief Polynomial y(x) of a fixed order by least squares (QR of the Vandermonde matrix in the
+/// scaled variable t = (x - x_offset)/x_scale, t in [-1, 1]).
+/// \param[in] x abscissae [any unit]
+/// \param[in] y ordinates [any unit], as many as `x`
+/// \param[in] order the polynomial order, >= 0
+/// \return the fit (`reason` = `fixed`), or an error: `invalid_argument` (sizes differ, order
+///   < 0), `not_finite` (index given), `too_few_samples` (needs order + 2 samples so the noise
+///   can be estimated), `degenerate` (fewer distinct x values than order + 1: QR rank).
+inline Expected<PolynomialFit> fit_polynomial(std::span<const double> x,
+                                              std::span<const double> y,
+                                              int order) {
+  if (order < 0) {
+    return make_error(Errc::invalid_argument,
+                      "polynomial fit: order " + std::to_string(order) + " < 0");
+  }
+  Eigen::VectorXd t;
+  Eigen::VectorXd yv;
+  PolynomialFit fit;
+  if (Status s = detail::polynomial_data(x, y, t, yv, fit.x_offset, fit.x_scale); !s) {
+    return s.error();
+  }
+  const auto needed = static_cast<std::size_t>(order) + 2;
+  if (x.size() < needed) {
+    return make_error(Errc::too_few_samples, "polynomial fit: order " + std::to_string(order) +
+                                                 " needs >= " + std::to_string(needed) +
+                                                 " samples (one more than its coefficients, "
+                                                 "to estimate the noise); got " +
+                                                 std::to_string(x.size()));
+  }
+  if (!detail::polynomial_order(t, yv, order, fit)) {
+    return make_error(Errc::degenerate,
+                      "polynomial fit: order " + std::to_string(order) +
+                          " needs >= " + std::to_string(order + 1) +
+                          " distinct x values (the Vandermonde matrix is rank-deficient)");
+  }
+  fit.count = x.size();
+  fit.reason = OrderReason::fixed;
+  fit.explanation =
+      "order " + std::to_string(order) + " given; R² = " + detail::fit_num(fit.r_squared);
+  return fit;
+}
+
+/// \brief Polynomial y(x) with order escalation by R² and a penalty (thesis future work
+/// 7.2.2.3.1): orders `min_order`, `min_order + 1`, ... are fitted in turn.
+///
+/// An order becomes the best when it improves the criterion on the best so far (BIC, AICc, or
+/// adjusted R²); if its R² also reaches `r_squared_threshold` it is returned
+/// (`threshold_reached`). An order that does not improve the criterion is not accepted even if its
+/// R² passes the threshold (it would be fitting noise); after `patience` such orders in a row the
+/// best is returned (`penalty_stopped`). Running past `max_order` gives `max_order_reached`,
+/// running out of samples or distinct x values gives `data_limited`; both return the best.
+/// `explanation` states the figures.
+/// \param[in] x abscissae [any unit]
+/// \param[in] y ordinates [any unit], as many as `x`
+/// \param[in] options orders, threshold, criterion and patience
+/// \return the chosen fit, or an error: `invalid_argument` (sizes or options), `not_finite`,
+///   `too_few_samples` / `degenerate` when not even `min_order` can be fitted.
+inline Expected<PolynomialFit> fit_polynomial_escalating(std::span<const double> x,
+                                                         std::span<const double> y,
+                                                         const PolynomialOptions& options = {}) {
+  if (options.min_order < 0 || options.max_order < options.min_order || options.patience < 1 ||
+      !(options.r_squared_threshold > 0.0 && options.r_squared_threshold <= 1.0)) {
+    return make_error(Errc::invalid_argument,
+                      "polynomial escalation: options need 0 <= min_order <= max_order, "
+                      "patience >= 1 and 0 < r_squared_threshold <= 1");
+  }
+  auto first = fit_polynomial(x, y, options.min_order);
+  if (!first) {
+    return first.error();
+  }
+  const char* crit = options.criterion == OrderCriterion::bic    ? "BIC"
+                     : options.criterion == OrderCriterion::aicc ? "AICc"
+                                                                 : "adjusted R²";
+  PolynomialFit best = std::move(*first);
+  const std::string thr = detail::fit_num(options.r_squared_threshold);
+  auto finish = [&](OrderReason reason, const std::string& why) {
+    best.reason = reason;
+    best.explanation = "order " + std::to_string(best.order) +
+                       ", R² = " + detail::fit_num(best.r_squared) + " (threshold " + thr +
+                       "): " + why;
+    return best;
+  };
+  if (best.r_squared >= options.r_squared_threshold) {
+    return finish(OrderReason::threshold_reached, "R² reached the threshold");
+  }
+  int misses = 0;
+  for (int k = options.min_order + 1; k <= options.max_order; ++k) {
+    auto next = fit_polynomial(x, y, k);
+    if (!next) {
+      return finish(
+          OrderReason::data_limited,
+          "order " + std::to_string(k) + " cannot be fitted (" + next.error().message + ")");
+    }
+    if (detail::order_score(*next, options.criterion) <
+        detail::order_score(best, options.criterion)) {
+      best = std::move(*next);
+      misses = 0;
+      if (best.r_squared >= options.r_squared_threshold) {
+        return finish(OrderReason::threshold_reached,
+                      "R² reached the threshold and " + std::string(crit) + " improved");
+      }
+    } else if (++misses >= options.patience) {
+      return finish(OrderReason::penalty_stopped,
+                    std::string(crit) + " did not improve over " + std::to_string(misses) +
+                        " further order(s) (up to " + std::to_string(k) +
+                        "): more terms would fit noise");
+    }
+  }
+  return finish(OrderReason::max_order_reached, "max_order " + std::to_string(options.max_order) +
+                                                    " reached; best order by " + crit);
+}
 
 }  // namespace forcesense
