@@ -8,4 +8,5 @@
 #include <forcesense/chain.hpp>
 #include <forcesense/core.hpp>
 #include <forcesense/robots.hpp>
+#include <forcesense/sensors.hpp>
 #include <forcesense/signal.hpp>

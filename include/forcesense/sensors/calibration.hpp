@@ -1,0 +1,1126 @@
+/// \file
+/// \brief Counts-to-units calibration: the six-axis 6x6 matrix fit and the thesis' per-axis line
+/// fit; joint torque sensor gain and offset (thesis eq. 5-1) from a known load (eq. 5-4), from
+/// a full-turn gravity sweep, from the extremum of a partial sweep, and from a joint
+/// least-squares fit of every joint at once against the chain's gravity model.
+///
+/// Everything here except the `apply`-style members of the calibration structs is setup code:
+/// it may allocate and returns `Expected<...>` whose error message says what to change.
+///
+/// Joint torque convention: `torque = gain * counts + offset` (thesis eq. 5-1), torque in the
+/// holding convention of `gravity_torques` (see sensors/joint_torque_array.hpp) [N·m], gain
+/// [N·m per count], offset [N·m]. Joints are numbered 1..dof in arguments and messages; vectors
+/// hold joint i at index i-1.
+///
+/// Trust criteria (stated once, used by every joint method's `trusted` flag). Each method
+/// estimates the standard error of what it returns from its own residuals (white-noise
+/// least-squares covariance; a residual variance never below the quantisation floor
+/// `count_resolution^2 / 12`). A result is trusted when its 3-sigma uncertainty is within the
+/// tolerance: `gain_tolerance` (relative, default 1%, the precision of the gains of thesis
+/// Table 6-1) and `offset_tolerance` (default 0.1 N·m ≈ 0.9 in·lbf, the resolution of the
+/// offsets of Table 6-1). Methods whose premise is a particular sweep add the checks their
+/// premise needs (a full turn; an interior extremum with the slope check; a gravity-torque range
+/// well above the residual), each documented at the function.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/SVD>
+
+#include <forcesense/chain/chain.hpp>
+#include <forcesense/chain/dynamics.hpp>
+#include <forcesense/chain/state.hpp>
+#include <forcesense/core/spatial.hpp>
+#include <forcesense/core/status.hpp>
+#include <forcesense/core/units.hpp>
+#include <forcesense/detail/sensors/least_squares.hpp>
+
+namespace forcesense {
+
+// ==== six-axis sensors =========================================================================
+
+/// \brief Counts-to-wrench calibration of a six-axis sensor: `[f; n] = C * counts + offset`.
+///
+/// Invariant: finite entries. The identity with zero offset reads counts as SI units.
+struct SixAxisCalibration {
+  /// Row i maps the six count channels to component i of [fx fy fz nx ny nz] [N or N·m / count].
+  Matrix6 counts_to_wrench = Matrix6::Identity();
+  /// Reading at zero counts, [fx fy fz nx ny nz] [N, N·m].
+  Vector6 offset = Vector6::Zero();
+
+  /// \brief The measurement for raw counts, `_fn` order, sensor frame.
+  /// \param[in] counts the six raw channels (as the device reports them, in count units)
+  /// \return [f; n] [N, N·m]; not finite when `counts` is not (check the sample afterwards)
+  /// \note Real-time: noexcept, no allocation.
+  [[nodiscard]] Vector6 measurement(const Vector6& counts) const noexcept {
+    return counts_to_wrench * counts + offset;
+  }
+
+  /// \brief The same as a named wrench.
+  /// \param[in] counts the six raw channels
+  /// \return the wrench in the sensor frame [N, N·m]
+  /// \note Real-time: noexcept, no allocation.
+  [[nodiscard]] Wrench wrench(const Vector6& counts) const noexcept {
+    return Wrench::from_vector_fn(measurement(counts));
+  }
+};
+
+/// \brief One calibration reading: raw counts under a known load.
+struct SixAxisLoadSample {
+  Vector6 counts = Vector6::Zero();  ///< raw channels (average several samples per load)
+  Wrench load{};  ///< applied wrench, sensor frame, moment about the sensor origin [N, N·m]
+};
+
+/// \brief Options of the six-axis fits.
+struct SixAxisFitOptions {
+  /// Largest accepted condition number of the centred, column-scaled count matrix (and of the
+  /// load matrix): beyond it some direction is not excited well enough to fit.
+  double max_condition = 1e6;
+};
+
+/// \brief Result of a six-axis fit.
+struct SixAxisFit {
+  SixAxisCalibration calibration;          ///< the fitted calibration
+  Vector6 residual_rms = Vector6::Zero();  ///< per axis, RMS of load - fit [N, N·m]
+  Vector6 residual_max = Vector6::Zero();  ///< per axis, largest |load - fit| [N, N·m]
+  double condition_number = 0.0;  ///< of the centred, column-scaled count matrix (1 = ideal)
+  int samples = 0;                ///< readings used
+};
+
+/// \brief The wrench a mass hanging at a point exerts on the sensor: its weight at its CoG,
+/// moved to the sensor origin.
+/// \param[in] mass       [kg]
+/// \param[in] g_sensor   gravitational acceleration in sensor axes [m/s²] (e.g. the sensor's
+///                       orientation in a calibration fixture times (0, 0, -9.80665))
+/// \param[in] cog_sensor the mass's centre of gravity in the sensor frame [m]
+/// \return the load in the sensor frame, moment about the sensor origin [N, N·m]
+/// \note Real-time: noexcept, no allocation.
+inline Wrench weight_wrench(double mass,
+                            const Vector3& g_sensor,
+                            const Vector3& cog_sensor) noexcept {
+  const Vector3 f = mass * g_sensor;
+  return {f, cog_sensor.cross(f)};
+}
+
+namespace detail {
+
+inline const char* six_axis_name(Eigen::Index i) noexcept {
+  constexpr std::array<const char*, 6> names{"fx", "fy", "fz", "nx", "ny", "nz"};
+  return names[static_cast<std::size_t>(i)];
+}
+
+inline std::string direction_text(const Eigen::VectorXd& v) {
+  std::string s = "(";
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    s += (i ? ", " : "") + cal_num(v(i));
+  }
+  return s + ")";
+}
+
+inline Status check_six_axis_samples(const std::vector<SixAxisLoadSample>& samples,
+                                     std::size_t needed,
+                                     const char* what) {
+  if (samples.size() < needed) {
+    return make_error(Errc::too_few_samples, std::string(what) +
+                                                 " needs >= " + std::to_string(needed) +
+                                                 " loads; got " + std::to_string(samples.size()));
+  }
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    if (!samples[k].counts.allFinite() || !samples[k].load.all_finite()) {
+      return make_error(Errc::not_finite,
+                        std::string(what) + ": reading " + std::to_string(k) + " holds NaN or Inf");
+    }
+  }
+  return {};
+}
+
+}  // namespace detail
+
+/// \brief Least-squares fit of a full 6x6 counts-to-wrench matrix and an offset from readings
+/// under known loads in known directions.
+///
+/// Model: `load_k = C counts_k + o` for every reading k, 42 unknowns. Solved on centred data
+/// (`C` from the deviations of counts and loads from their means, then `o = mean(load) -
+/// C mean(counts)`), each wrench row independently with the same regressors.
+/// Refusals: fewer than 7 readings (`too_few_samples`); NaN/Inf (`not_finite`); a count channel
+/// or a load component that never varies (`degenerate`, naming it); loads or counts whose
+/// centred, column-scaled matrix has a condition number above `max_condition`, i.e. the load
+/// set does not excite every axis independently (`ill_conditioned`, stating the condition
+/// number and the least-excited direction). A good load set has at least two loads of
+/// different size along and about each axis, e.g. a mass hung at several points with the
+/// sensor in six orientations.
+/// \param[in] samples readings, each averaged over many raw samples
+/// \param[in] options refusal limit
+/// \return the calibration with per-axis residuals and the condition number
+inline Expected<SixAxisFit> fit_six_axis(const std::vector<SixAxisLoadSample>& samples,
+                                         const SixAxisFitOptions& options = {}) {
+  if (Status s = detail::check_six_axis_samples(samples, 7, "six-axis 6x6 fit"); !s) {
+    return s.error();
+  }
+  const auto n = static_cast<Eigen::Index>(samples.size());
+  Vector6 c_mean = Vector6::Zero();
+  Vector6 w_mean = Vector6::Zero();
+  for (const auto& s : samples) {
+    c_mean += s.counts;
+    w_mean += s.load.to_vector_fn();
+  }
+  c_mean /= static_cast<double>(n);
+  w_mean /= static_cast<double>(n);
+  Eigen::MatrixXd X(n, 6);
+  Eigen::MatrixXd Y(n, 6);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const auto& s = samples[static_cast<std::size_t>(k)];
+    X.row(k) = (s.counts - c_mean).transpose();
+    Y.row(k) = (s.load.to_vector_fn() - w_mean).transpose();
+  }
+  for (Eigen::Index j = 0; j < 6; ++j) {
+    if (X.col(j).norm() == 0.0) {
+      return make_error(Errc::degenerate, "six-axis 6x6 fit: count channel " + std::to_string(j) +
+                                              " never changes across the loads; is it connected?");
+    }
+    if (!(Y.col(j).norm() > 1e-12 * (1.0 + w_mean.norm()))) {
+      return make_error(Errc::degenerate,
+                        std::string("six-axis 6x6 fit: the loads never vary in ") +
+                            detail::six_axis_name(j) +
+                            "; add loads along/about that axis (other sensor orientations or "
+                            "lever arms)");
+    }
+  }
+  const detail::CalLeastSquares load_check = detail::cal_least_squares(Y, Eigen::VectorXd::Zero(n));
+  if (!(load_check.condition <= options.max_condition)) {
+    return make_error(Errc::ill_conditioned,
+                      "six-axis 6x6 fit: the loads do not excite every axis independently: "
+                      "condition number of the centred, column-scaled load matrix " +
+                          detail::cal_num(load_check.condition) + " > " +
+                          detail::cal_num(options.max_condition) +
+                          "; least-excited load direction [fx fy fz nx ny nz] " +
+                          detail::direction_text(load_check.weakest));
+  }
+  SixAxisFit fit;
+  fit.samples = static_cast<int>(n);
+  Matrix6 Ct;  // C transposed: X * C^T ~ Y
+  for (Eigen::Index j = 0; j < 6; ++j) {
+    const detail::CalLeastSquares ls = detail::cal_least_squares(X, Y.col(j));
+    if (j == 0) {
+      fit.condition_number = ls.condition;
+      if (!(ls.condition <= options.max_condition)) {
+        return make_error(
+            Errc::ill_conditioned,
+            "six-axis 6x6 fit: the counts do not vary independently in all six "
+            "channels: condition number of the centred, column-scaled count "
+            "matrix " +
+                detail::cal_num(ls.condition) + " > " + detail::cal_num(options.max_condition) +
+                "; least-excited count direction " + detail::direction_text(ls.weakest));
+      }
+    }
+    Ct.col(j) = ls.x;
+  }
+  fit.calibration.counts_to_wrench = Ct.transpose();
+  fit.calibration.offset = w_mean - fit.calibration.counts_to_wrench * c_mean;
+  for (const auto& s : samples) {
+    const Vector6 r = (s.load.to_vector_fn() - fit.calibration.measurement(s.counts)).cwiseAbs();
+    fit.residual_rms += r.cwiseProduct(r);
+    fit.residual_max = fit.residual_max.cwiseMax(r);
+  }
+  fit.residual_rms = (fit.residual_rms / static_cast<double>(n)).cwiseSqrt();
+  return fit;
+}
+
+/// \brief The thesis' simple case: one line per axis, `load_i = slope_i * counts_i +
+/// offset_i`, ignoring cross-talk between channels (a diagonal `counts_to_wrench`).
+///
+/// Refusals: fewer than 2 readings; NaN/Inf; a channel whose counts never vary or an axis whose
+/// load never varies (`degenerate`, naming the axis: every axis must be excited). The reported
+/// condition number is the largest over axes of the condition number of the column-scaled
+/// regressors [counts_i, 1]: large when the count spread is tiny next to the count level.
+/// \param[in] samples readings under known loads
+/// \param[in] options refusal limit on that condition number
+/// \return the diagonal calibration with per-axis residuals
+inline Expected<SixAxisFit> fit_six_axis_per_axis(const std::vector<SixAxisLoadSample>& samples,
+                                                  const SixAxisFitOptions& options = {}) {
+  if (Status s = detail::check_six_axis_samples(samples, 2, "six-axis per-axis line fit"); !s) {
+    return s.error();
+  }
+  const auto n = static_cast<Eigen::Index>(samples.size());
+  SixAxisFit fit;
+  fit.samples = static_cast<int>(n);
+  fit.calibration.counts_to_wrench.setZero();
+  for (Eigen::Index j = 0; j < 6; ++j) {
+    Eigen::MatrixXd A(n, 2);
+    Eigen::VectorXd y(n);
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const auto& s = samples[static_cast<std::size_t>(k)];
+      A(k, 0) = s.counts(j);
+      A(k, 1) = 1.0;
+      y(k) = s.load.to_vector_fn()(j);
+    }
+    if (A.col(0).maxCoeff() == A.col(0).minCoeff()) {
+      return make_error(Errc::degenerate, std::string("six-axis per-axis line fit: counts of ") +
+                                              detail::six_axis_name(j) +
+                                              " never change; load that axis with at least two "
+                                              "different loads");
+    }
+    if (!(y.maxCoeff() - y.minCoeff() > 1e-12 * (1.0 + y.cwiseAbs().maxCoeff()))) {
+      return make_error(Errc::degenerate, std::string("six-axis per-axis line fit: the load in ") +
+                                              detail::six_axis_name(j) +
+                                              " never varies; every axis needs at least two "
+                                              "different loads");
+    }
+    const detail::CalLeastSquares ls = detail::cal_least_squares(A, y);
+    fit.condition_number = std::max(fit.condition_number, ls.condition);
+    if (!(ls.condition <= options.max_condition)) {
+      return make_error(Errc::ill_conditioned,
+                        std::string("six-axis per-axis line fit: axis ") +
+                            detail::six_axis_name(j) + ": condition number " +
+                            detail::cal_num(ls.condition) + " > " +
+                            detail::cal_num(options.max_condition) +
+                            " (count spread too small next to the count level)");
+    }
+    fit.calibration.counts_to_wrench(j, j) = ls.x(0);
+    fit.calibration.offset(j) = ls.x(1);
+    fit.residual_rms(j) = std::sqrt(ls.rss / static_cast<double>(n));
+    fit.residual_max(j) = ls.residual.cwiseAbs().maxCoeff();
+  }
+  return fit;
+}
+
+// ==== joint torque sensors =====================================================================
+
+/// \brief Gains and offsets of a joint torque sensor array: `torque = gain * counts + offset`
+/// per joint (thesis eq. 5-1).
+/// \tparam Dof number of joints
+template <int Dof>
+struct JointTorqueCalibration {
+  using JointVector = Eigen::Matrix<double, Dof, 1>;  ///< one value per joint
+
+  JointVector gain = JointVector::Ones();    ///< [N·m per count]
+  JointVector offset = JointVector::Zero();  ///< [N·m]
+
+  /// \brief Joint torques for raw counts.
+  /// \param[in] counts raw readings (count units)
+  /// \return torques, holding convention [N·m]
+  /// \note Real-time: noexcept, no allocation.
+  [[nodiscard]] JointVector torque(const JointVector& counts) const noexcept {
+    return gain.cwiseProduct(counts) + offset;
+  }
+};
+
+/// \brief A known mass hung from a point of the chain (thesis §5: a one-litre bottle).
+struct KnownLoad {
+  int body = 0;                     ///< body it hangs from (0 base .. dof+2 tool)
+  Vector3 point = Vector3::Zero();  ///< hanging point, in that body's frame [m]
+  double mass = 0.0;                ///< mass added between the two readings [kg], > 0
+};
+
+/// \brief Options of `gain_from_known_load`.
+struct KnownLoadOptions {
+  double gain_tolerance = 0.01;   ///< trusted when 3 sigma of the gain is within this fraction
+  double min_lever = 1e-3;        ///< refuse a joint whose lever arm to the load is below [m]
+  double count_resolution = 1.0;  ///< size of one count step (integer counts: 1)
+};
+
+/// \brief Gain of one joint from a known load.
+struct KnownLoadGain {
+  int joint = 0;                      ///< 1..dof
+  double gain = 0.0;                  ///< [N·m per count]
+  double model_torque = 0.0;          ///< torque change the load makes, from the model [N·m]
+  double delta_counts = 0.0;          ///< mean(loaded) - mean(before) [counts]
+  double delta_counts_std = 0.0;      ///< standard error of delta_counts [counts]
+  double relative_uncertainty = 0.0;  ///< 1 sigma of the gain, relative
+  bool trusted = false;               ///< 3 * relative_uncertainty <= gain_tolerance
+  std::string message;                ///< why not trusted (empty when trusted)
+};
+
+namespace detail {
+
+template <int Dof>
+Status check_joint_series(const std::vector<Eigen::Matrix<double, Dof, 1>>& v,
+                          const char* what,
+                          const char* name,
+                          std::size_t needed) {
+  if (v.size() < needed) {
+    return make_error(Errc::too_few_samples,
+                      std::string(what) + ": needs >= " + std::to_string(needed) + " " + name +
+                          " samples; got " + std::to_string(v.size()));
+  }
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    if (!v[k].allFinite()) {
+      return make_error(Errc::not_finite, std::string(what) + ": " + name + " sample " +
+                                              std::to_string(k) + " holds NaN or Inf");
+    }
+  }
+  return {};
+}
+
+/// Mean and variance (unbiased) of component i over a series.
+template <int Dof>
+void cal_mean_var(const std::vector<Eigen::Matrix<double, Dof, 1>>& v,
+                  Eigen::Index i,
+                  double& mean,
+                  double& var) {
+  mean = 0.0;
+  for (const auto& x : v) {
+    mean += x(i);
+  }
+  mean /= static_cast<double>(v.size());
+  var = 0.0;
+  for (const auto& x : v) {
+    var += (x(i) - mean) * (x(i) - mean);
+  }
+  var = v.size() > 1 ? var / static_cast<double>(v.size() - 1) : 0.0;
+}
+
+/// Squared standard error of a mean of n samples of variance var: below half a count step of
+/// spread, averaging does not beat quantisation, so the quantisation variance res^2/12 is
+/// added undivided.
+inline double cal_mean_variance(double var, std::size_t n, double res) {
+  double v = var / static_cast<double>(n);
+  if (var < 0.25 * res * res) {
+    v += res * res / 12.0;
+  }
+  return v;
+}
+
+}  // namespace detail
+
+/// \brief Gain of each listed joint from readings before and while a known mass hangs
+/// (thesis eq. 5-4): `gain = delta_torque_model / delta_counts`.
+///
+/// The model torque change is the holding torque of the load's weight, `-J_p^T (m g_base)` at
+/// the hanging point (the chain's `joint_torques_from_force`, negated; gravity
+/// `state.chain().gravity_base()`); the offset cancels in the difference. Thesis procedure
+/// (shared/data/thesis/rrc_collision_demo.md): 1 kg (a full one-litre bottle) 4.8 in from
+/// joint 6; joints 1, 3, 5 in [-90, 90, 0, -90, 0, -90, 0] deg, joints 2, 4, 6 in
+/// [0, 90, 0, -90, 0, 0, 0] deg. To cancel the container, take the "before" readings with the
+/// empty bottle hanging and the "loaded" readings with it full; `load.mass` is then the
+/// contents' mass.
+/// The standard error of `delta_counts` comes from the spread of each reading (averaging many
+/// samples helps only when the noise dithers the quantisation; otherwise one count step's
+/// variance / 12 is added); `trusted` when 3 sigma of the gain is within `gain_tolerance`.
+/// Refusals: an invalid state; NaN/Inf; no samples; mass not > 0; a joint index outside
+/// 1..dof; a joint about which the load's lever arm is below `min_lever` (`degenerate`: use the
+/// other configuration); a joint whose counts did not change significantly (|delta| < 3 sigma:
+/// `degenerate`: is the load hanging, is the sensor alive?).
+/// \param[in] state         chain state in the calibration configuration
+/// \param[in] load          where the mass hangs and how much was added
+/// \param[in] counts_before raw readings before (or with the empty container), each dim dof
+/// \param[in] counts_loaded raw readings while the mass hangs
+/// \param[in] joints        joints to calibrate in this configuration (1-based)
+/// \param[in] options       tolerances
+/// \return one result per listed joint, in the order given
+template <class ChainT>
+Expected<std::vector<KnownLoadGain>> gain_from_known_load(
+    const ChainState<ChainT>& state,
+    const KnownLoad& load,
+    const std::vector<typename ChainT::JointVector>& counts_before,
+    const std::vector<typename ChainT::JointVector>& counts_loaded,
+    const std::vector<int>& joints,
+    const KnownLoadOptions& options = {}) {
+  constexpr const char* what = "known-load gain";
+  if (!state.valid()) {
+    return make_error(Errc::invalid_argument,
+                      "known-load gain: the chain state is invalid; update it with the "
+                      "calibration configuration first");
+  }
+  if (Status s = detail::check_joint_series(counts_before, what, "before", 1); !s) {
+    return s.error();
+  }
+  if (Status s = detail::check_joint_series(counts_loaded, what, "loaded", 1); !s) {
+    return s.error();
+  }
+  if (!(load.mass > 0.0) || !std::isfinite(load.mass) || !load.point.allFinite()) {
+    return make_error(Errc::invalid_argument,
+                      "known-load gain: the load mass must be finite and > 0 [kg] and its point "
+                      "finite [m]");
+  }
+  if (load.body < 0 || load.body > ChainT::tool) {
+    return make_error(
+        Errc::invalid_argument,
+        "known-load gain: load body " + std::to_string(load.body) + " is not on the chain");
+  }
+  if (joints.empty()) {
+    return make_error(Errc::invalid_argument, "known-load gain: no joint listed");
+  }
+  const Vector3 g = state.chain().gravity_base();
+  typename ChainT::JointVector jtf;
+  joint_torques_from_force(state, load.body, load.point, Vector3(load.mass * g), jtf);
+  std::vector<KnownLoadGain> out;
+  for (const int j : joints) {
+    if (j < 1 || j > ChainT::dof) {
+      return make_error(Errc::invalid_argument, "known-load gain: joint " + std::to_string(j) +
+                                                    " is not in 1.." + std::to_string(ChainT::dof));
+    }
+    const auto i = static_cast<Eigen::Index>(j - 1);
+    KnownLoadGain r;
+    r.joint = j;
+    r.model_torque = -jtf(i);
+    const double lever = std::abs(r.model_torque) / (load.mass * g.norm());
+    if (!(lever >= options.min_lever)) {
+      return make_error(Errc::degenerate,
+                        "known-load gain: joint " + std::to_string(j) +
+                            ": the load's lever arm "
+                            "about this joint is " +
+                            detail::cal_num(lever * 1e3) + " mm (< " +
+                            detail::cal_num(options.min_lever * 1e3) +
+                            " mm) in this configuration, so it makes no measurable torque; use "
+                            "a configuration where it hangs away from the joint's axis");
+    }
+    double mb = 0.0;
+    double vb = 0.0;
+    double ml = 0.0;
+    double vl = 0.0;
+    detail::cal_mean_var(counts_before, i, mb, vb);
+    detail::cal_mean_var(counts_loaded, i, ml, vl);
+    r.delta_counts = ml - mb;
+    r.delta_counts_std =
+        std::sqrt(detail::cal_mean_variance(vb, counts_before.size(), options.count_resolution) +
+                  detail::cal_mean_variance(vl, counts_loaded.size(), options.count_resolution));
+    if (!(std::abs(r.delta_counts) > 3.0 * r.delta_counts_std)) {
+      return make_error(
+          Errc::degenerate,
+          "known-load gain: joint " + std::to_string(j) + ": counts changed by " +
+              detail::cal_num(r.delta_counts) + " +- " + detail::cal_num(r.delta_counts_std) +
+              " only, while the model expects a torque change of " +
+              detail::cal_num(r.model_torque) + " N m; is the load hanging and the sensor alive?");
+    }
+    r.gain = r.model_torque / r.delta_counts;
+    r.relative_uncertainty = r.delta_counts_std / std::abs(r.delta_counts);
+    r.trusted = 3.0 * r.relative_uncertainty <= options.gain_tolerance;
+    if (!r.trusted) {
+      r.message = "joint " + std::to_string(j) + ": gain uncertain by " +
+                  detail::cal_num(100.0 * r.relative_uncertainty) + " % (1 sigma; the load moved " +
+                  detail::cal_num(r.delta_counts) +
+                  " counts); average more samples or hang a "
+                  "larger mass / longer lever";
+    }
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+/// \brief Options of the sweep-based offset methods.
+struct SweepOptions {
+  double offset_tolerance = 0.1;  ///< trusted when 3 sigma of the offset is within [N·m]
+  /// Full-turn method: the sweep must cover at least this range of the swept joint [rad].
+  double full_turn = units::from_deg(350.0);
+  /// The other joints may move at most this much during the sweep [rad].
+  double fixed_joint_tolerance = units::from_deg(0.5);
+  double count_resolution = 1.0;  ///< size of one count step (integer counts: 1)
+  /// Partial-range method: half-width of the quadratic fit around the extremum [rad].
+  /// (The counts are even about the extremum, so a symmetric window gives an unbiased vertex
+  /// however wide; wider windows average more samples.)
+  double extremum_window = units::from_deg(30.0);
+  /// Partial-range method: half-width of the line fit around the zero-torque angle [rad].
+  double zero_window = units::from_deg(10.0);
+  /// Partial-range method: the slope at the zero-torque angle must match the amplitude (one
+  /// cycle per turn) and be the largest slope of the sweep within this fraction.
+  double slope_tolerance = 0.1;
+};
+
+/// \brief Offset of one joint from a gravity sweep of that joint.
+struct SweepOffset {
+  int joint = 0;                    ///< 1..dof
+  double offset = 0.0;              ///< [N·m]
+  double zero_torque_counts = 0.0;  ///< counts at zero gravity torque [counts]
+  double amplitude = 0.0;           ///< amplitude of the gravity sinusoid [counts]
+  double residual_rms = 0.0;        ///< of the sinusoid / local fits [counts]
+  double offset_std = 0.0;          ///< 1 sigma of `offset` [N·m]
+  double coverage = 0.0;            ///< range of the swept joint [rad]
+  double condition_number = 0.0;    ///< of the column-scaled regression (full-turn method)
+  double q_extremum = 0.0;          ///< partial-range method: angle of the counts' extremum [rad]
+  double q_zero = 0.0;              ///< partial-range method: q_extremum +- 90 deg [rad]
+  double slope_ratio = 0.0;         ///< partial-range method: |slope at q_zero| / amplitude
+  bool trusted = false;             ///< see the trust criteria in the file comment
+  std::string message;              ///< why not trusted (empty when trusted)
+};
+
+namespace detail {
+
+template <int Dof>
+Status check_sweep(const std::vector<Eigen::Matrix<double, Dof, 1>>& q,
+                   const std::vector<Eigen::Matrix<double, Dof, 1>>& counts,
+                   int joint,
+                   double gain,
+                   const SweepOptions& options,
+                   const char* what,
+                   std::size_t needed) {
+  if (joint < 1 || joint > Dof) {
+    return make_error(Errc::invalid_argument, std::string(what) + ": joint " +
+                                                  std::to_string(joint) + " is not in 1.." +
+                                                  std::to_string(Dof));
+  }
+  if (q.size() != counts.size()) {
+    return make_error(Errc::invalid_argument, std::string(what) + ": " + std::to_string(q.size()) +
+                                                  " joint samples but " +
+                                                  std::to_string(counts.size()) + " count samples");
+  }
+  if (Status s = check_joint_series(q, what, "joint", needed); !s) {
+    return s;
+  }
+  if (Status s = check_joint_series(counts, what, "count", needed); !s) {
+    return s;
+  }
+  if (!std::isfinite(gain) || gain == 0.0) {
+    return make_error(Errc::invalid_argument,
+                      std::string(what) +
+                          ": the gain must be finite and nonzero; calibrate it "
+                          "first (gain_from_known_load)");
+  }
+  const auto i = static_cast<Eigen::Index>(joint - 1);
+  for (Eigen::Index k = 0; k < Dof; ++k) {
+    if (k == i) {
+      continue;
+    }
+    double lo = q[0](k);
+    double hi = lo;
+    for (const auto& x : q) {
+      lo = std::min(lo, x(k));
+      hi = std::max(hi, x(k));
+    }
+    if (hi - lo > options.fixed_joint_tolerance) {
+      return make_error(Errc::invalid_argument,
+                        std::string(what) + ": joint " + std::to_string(k + 1) + " moved by " +
+                            cal_num(units::to_deg(hi - lo)) + " deg during the sweep of joint " +
+                            std::to_string(joint) +
+                            "; the gravity sinusoid needs every other joint held still");
+    }
+  }
+  return {};
+}
+
+/// Least-squares polynomial y = sum c_p d^p (p < order) over samples with |x - x0| <= w.
+struct CalLocalFit {
+  Eigen::VectorXd c;
+  Eigen::MatrixXd cov;  // scaled by the residual variance
+  double rms = 0.0;
+  Eigen::Index count = 0;
+};
+
+inline bool cal_local_fit(const Eigen::VectorXd& x,
+                          const Eigen::VectorXd& y,
+                          double x0,
+                          double w,
+                          int order,
+                          double res,
+                          CalLocalFit& out) {
+  std::vector<Eigen::Index> idx;
+  for (Eigen::Index k = 0; k < x.size(); ++k) {
+    if (std::abs(x(k) - x0) <= w) {
+      idx.push_back(k);
+    }
+  }
+  const auto m = static_cast<Eigen::Index>(idx.size());
+  if (m < order + 2) {
+    return false;
+  }
+  Eigen::MatrixXd A(m, order);
+  Eigen::VectorXd b(m);
+  for (Eigen::Index r = 0; r < m; ++r) {
+    const double d = x(idx[static_cast<std::size_t>(r)]) - x0;
+    double p = 1.0;
+    for (Eigen::Index c = 0; c < order; ++c) {
+      A(r, c) = p;
+      p *= d;
+    }
+    b(r) = y(idx[static_cast<std::size_t>(r)]);
+  }
+  const CalLeastSquares ls = cal_least_squares(A, b);
+  if (!std::isfinite(ls.condition)) {
+    return false;
+  }
+  const double var = std::max(ls.rss / static_cast<double>(m - order), res * res / 12.0);
+  out.c = ls.x;
+  out.cov = var * ls.cov_factor;
+  out.rms = std::sqrt(ls.rss / static_cast<double>(m));
+  out.count = m;
+  return true;
+}
+
+/// Variance of the vertex -c1 / (2 c2) of a quadratic local fit (delta method).
+inline double cal_vertex_variance(const CalLocalFit& f) {
+  const double c1 = f.c(1);
+  const double c2 = f.c(2);
+  const Eigen::Vector3d grad(0.0, -1.0 / (2.0 * c2), c1 / (2.0 * c2 * c2));
+  return grad.dot(f.cov * grad);
+}
+
+}  // namespace detail
+
+/// \brief Offset of revolute joint `joint` by centring the gravity sinusoid of a slow full-turn
+/// sweep (thesis §5, rrc_collision_demo.md): fits `counts = a + b sin q + c cos q` and returns
+/// `offset = -gain * a`.
+///
+/// Why this works: with every other joint still, the gravity torque about the swept joint is
+/// `B sin q + C cos q` with no constant term (each weight's moment arm rotates with the joint),
+/// so the counts' mean level `a` is the zero-torque reading, where `gain * a + offset = 0`.
+/// Inertia and friction are neglected (slow sweep; thesis' quasi-static model). A sweep in both
+/// directions averages out friction.
+/// Trusted when the sweep covers at least `full_turn` and 3 sigma of the offset (from the fit's
+/// covariance) is within `offset_tolerance`; otherwise `message` says which failed. A shorter
+/// sweep still fits (the model holds on any range) but rests on the sinusoid model alone: use
+/// `offset_from_extremum` or `fit_joint_gains_offsets` for joints that cannot turn fully.
+/// Refusals: joint outside 1..dof; sample counts differ or fewer than 4; NaN/Inf; gain not
+/// finite or zero; another joint moved more than `fixed_joint_tolerance` (`invalid_argument`);
+/// the regression is singular (`ill_conditioned`: the joint hardly moved).
+/// \param[in] q       joint samples [rad], dim dof each
+/// \param[in] counts  raw count samples, same length
+/// \param[in] joint   the swept joint, 1..dof
+/// \param[in] gain    its gain [N·m per count] (from `gain_from_known_load`)
+/// \param[in] options tolerances
+/// \return the offset with its diagnostics
+template <int Dof>
+Expected<SweepOffset> offset_from_full_sweep(
+    const std::vector<Eigen::Matrix<double, Dof, 1>>& q,
+    const std::vector<Eigen::Matrix<double, Dof, 1>>& counts,
+    int joint,
+    double gain,
+    const SweepOptions& options = {}) {
+  constexpr const char* what = "full-turn sweep offset";
+  if (Status s = detail::check_sweep(q, counts, joint, gain, options, what, 4); !s) {
+    return s.error();
+  }
+  const auto i = static_cast<Eigen::Index>(joint - 1);
+  const auto n = static_cast<Eigen::Index>(q.size());
+  Eigen::MatrixXd A(n, 3);
+  Eigen::VectorXd y(n);
+  double lo = q[0](i);
+  double hi = lo;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double x = q[static_cast<std::size_t>(k)](i);
+    A(k, 0) = 1.0;
+    A(k, 1) = std::sin(x);
+    A(k, 2) = std::cos(x);
+    y(k) = counts[static_cast<std::size_t>(k)](i);
+    lo = std::min(lo, x);
+    hi = std::max(hi, x);
+  }
+  const detail::CalLeastSquares ls = detail::cal_least_squares(A, y);
+  SweepOffset r;
+  r.joint = joint;
+  r.coverage = hi - lo;
+  r.condition_number = ls.condition;
+  if (!(ls.condition < 1e10)) {
+    return make_error(Errc::ill_conditioned,
+                      std::string(what) + ": joint " + std::to_string(joint) + " covered only " +
+                          detail::cal_num(units::to_deg(r.coverage)) +
+                          " deg; the sinusoid cannot be fitted (condition number " +
+                          detail::cal_num(ls.condition) + ")");
+  }
+  const double var = std::max(ls.rss / static_cast<double>(n - 3),
+                              options.count_resolution * options.count_resolution / 12.0);
+  r.zero_torque_counts = ls.x(0);
+  r.amplitude = std::hypot(ls.x(1), ls.x(2));
+  r.residual_rms = std::sqrt(ls.rss / static_cast<double>(n));
+  r.offset = -gain * r.zero_torque_counts;
+  r.offset_std = std::abs(gain) * std::sqrt(var * ls.cov_factor(0, 0));
+  const bool turn = r.coverage >= options.full_turn;
+  const bool precise = 3.0 * r.offset_std <= options.offset_tolerance;
+  r.trusted = turn && precise;
+  if (!turn) {
+    r.message = "joint " + std::to_string(joint) + ": the sweep covers " +
+                detail::cal_num(units::to_deg(r.coverage)) + " deg < " +
+                detail::cal_num(units::to_deg(options.full_turn)) +
+                " deg: too short to trust for the full-turn method (it rests on the sinusoid "
+                "model alone); sweep a full turn, or use offset_from_extremum or "
+                "fit_joint_gains_offsets. ";
+  }
+  if (!precise) {
+    r.message += "joint " + std::to_string(joint) + ": offset uncertain by " +
+                 detail::cal_num(r.offset_std) + " N m (1 sigma) > tolerance " +
+                 detail::cal_num(options.offset_tolerance) + " / 3; sweep more samples or slower";
+  }
+  return r;
+}
+
+/// \brief Offset of a joint that cannot turn fully (thesis §5, rrc_collision_demo.md): find the
+/// extremum of the counts, step 90 deg from it to where the gravity torque is zero (one cycle
+/// per turn), read the counts there, and check that the slope there is extreme.
+///
+/// Steps: (1) a quadratic fit of counts against q in a window of `extremum_window` around the
+/// sweep's largest (else smallest) smoothed reading, re-centred on its vertex until it settles,
+/// gives
+/// `q_extremum`; the window must lie inside the sweep (an interior extremum). (2) `q_zero =
+/// q_extremum +- 90 deg`, whichever has a `zero_window` inside the sweep; a line fit there gives
+/// the zero-torque counts and the slope. (3) Slope check: the slope at `q_zero` must equal the
+/// sinusoid's amplitude |counts(q_extremum) - counts(q_zero)| per radian, and be the largest
+/// slope of the sweep (line fits over the same window along it, each less three standard
+/// errors), both within `slope_tolerance` plus three standard errors of the slope. `offset = -gain
+/// * counts(q_zero)`; its 1 sigma combines the line fit's intercept error with the slope times the
+/// vertex's angle error (delta method). Trusted when the slope check passes and 3 sigma of the
+/// offset is within `offset_tolerance`. Refusals (as `offset_from_full_sweep`, plus): no interior
+/// extremum (`degenerate`: sweep through the angle where the joint's gravity torque peaks,
+/// `extremum_window` beyond it on both sides); neither q_extremum +- 90 deg reachable
+/// (`degenerate`). \param[in] q       joint samples [rad], dim dof each \param[in] counts  raw
+/// count samples, same length \param[in] joint   the swept joint, 1..dof \param[in] gain    its
+/// gain [N·m per count] \param[in] options windows and tolerances \return the offset with its
+/// diagnostics
+template <int Dof>
+Expected<SweepOffset> offset_from_extremum(const std::vector<Eigen::Matrix<double, Dof, 1>>& q,
+                                           const std::vector<Eigen::Matrix<double, Dof, 1>>& counts,
+                                           int joint,
+                                           double gain,
+                                           const SweepOptions& options = {}) {
+  constexpr const char* what = "partial-range offset";
+  if (Status s = detail::check_sweep(q, counts, joint, gain, options, what, 8); !s) {
+    return s.error();
+  }
+  const auto i = static_cast<Eigen::Index>(joint - 1);
+  const auto n = static_cast<Eigen::Index>(q.size());
+  Eigen::VectorXd x(n);
+  Eigen::VectorXd y(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    x(k) = q[static_cast<std::size_t>(k)](i);
+    y(k) = counts[static_cast<std::size_t>(k)](i);
+  }
+  const double lo = x.minCoeff();
+  const double hi = x.maxCoeff();
+  const double we = options.extremum_window;
+  const double wz = options.zero_window;
+  const double res = options.count_resolution;
+  const auto inside = [&](double c, double w) { return c - w >= lo && c + w <= hi; };
+  // (1) interior extremum: start from the largest, then the smallest, of the counts smoothed
+  // over +-extremum_window/6 (a noisy flat top would otherwise put the start anywhere on it),
+  // among centres whose whole window lies inside the sweep.
+  constexpr int probes = 128;
+  double c_max = 0.0;
+  double c_min = 0.0;
+  double y_max = -std::numeric_limits<double>::infinity();
+  double y_min = std::numeric_limits<double>::infinity();
+  if (hi - lo > 2.0 * we) {
+    for (int p = 0; p <= probes; ++p) {
+      const double c =
+          lo + we + (hi - lo - 2.0 * we) * static_cast<double>(p) / static_cast<double>(probes);
+      double sum = 0.0;
+      int cnt = 0;
+      for (Eigen::Index k = 0; k < n; ++k) {
+        if (std::abs(x(k) - c) <= we / 6.0) {
+          sum += y(k);
+          ++cnt;
+        }
+      }
+      if (cnt == 0) {
+        continue;
+      }
+      const double m = sum / static_cast<double>(cnt);
+      if (m > y_max) {
+        y_max = m;
+        c_max = c;
+      }
+      if (m < y_min) {
+        y_min = m;
+        c_min = c;
+      }
+    }
+  }
+  double q_ext = 0.0;
+  detail::CalLocalFit quad;
+  bool found = false;
+  for (const double start : {c_max, c_min}) {
+    if (!std::isfinite(y_max)) {
+      break;
+    }
+    double c = start;
+    bool ok = false;
+    for (int it = 0; it < 50; ++it) {
+      if (!inside(c, we) || !detail::cal_local_fit(x, y, c, we, 3, res, quad) ||
+          !(quad.c(2) != 0.0)) {
+        break;
+      }
+      const double dv = -quad.c(1) / (2.0 * quad.c(2));
+      if (std::abs(dv) > we) {
+        break;
+      }
+      // Settled when the step is within half the vertex's own standard error: re-centring swaps
+      // samples in and out of the window, so under noise the steps do not shrink to zero.
+      const double sd = std::sqrt(std::max(detail::cal_vertex_variance(quad), 0.0));
+      if (std::abs(dv) <= std::max(1e-9, 0.5 * sd)) {
+        ok = true;
+        c += dv;
+        break;
+      }
+      c += dv;
+    }
+    if (ok) {
+      q_ext = c;
+      found = true;
+      break;
+    }
+  }
+  if (!found) {
+    return make_error(Errc::degenerate,
+                      std::string(what) + ": joint " + std::to_string(joint) +
+                          ": the counts have no interior extremum in the sweep [" +
+                          detail::cal_num(units::to_deg(lo)) + ", " +
+                          detail::cal_num(units::to_deg(hi)) +
+                          "] deg; sweep through the angle where the joint's gravity torque "
+                          "peaks, at least " +
+                          detail::cal_num(units::to_deg(we)) + " deg beyond it on both sides");
+  }
+  SweepOffset r;
+  r.joint = joint;
+  r.coverage = hi - lo;
+  r.q_extremum = q_ext;
+  const double var_qext = detail::cal_vertex_variance(quad);
+  const double y_ext = quad.c(0);
+  // (2) zero-torque angle 90 deg from the extremum.
+  const double quarter = std::numbers::pi / 2.0;
+  double q0 = q_ext + quarter;
+  double best_margin = -std::numeric_limits<double>::infinity();
+  for (const double c : {q_ext + quarter, q_ext - quarter}) {
+    const double margin = std::min(c - lo, hi - c) - wz;
+    if (margin > best_margin) {
+      best_margin = margin;
+      q0 = c;
+    }
+  }
+  detail::CalLocalFit line;
+  if (!inside(q0, wz) || !detail::cal_local_fit(x, y, q0, wz, 2, res, line)) {
+    return make_error(Errc::degenerate, std::string(what) + ": joint " + std::to_string(joint) +
+                                            ": the sweep [" + detail::cal_num(units::to_deg(lo)) +
+                                            ", " + detail::cal_num(units::to_deg(hi)) +
+                                            "] deg does not reach 90 deg from "
+                                            "the extremum at " +
+                                            detail::cal_num(units::to_deg(q_ext)) + " deg (+-" +
+                                            detail::cal_num(units::to_deg(wz)) + " deg)");
+  }
+  r.q_zero = q0;
+  r.zero_torque_counts = line.c(0);
+  const double slope = line.c(1);
+  r.amplitude = std::abs(y_ext - line.c(0));
+  r.residual_rms = std::max(quad.rms, line.rms);
+  r.slope_ratio = r.amplitude > 0.0 ? std::abs(slope) / r.amplitude : 0.0;
+  // (3) the slope there must be the sweep's largest.
+  // Largest slope along the sweep that is significantly there: the maximum over probes of
+  // |slope| - 3 sigma (a maximum of many noisy slopes is biased upwards otherwise).
+  double max_slope = 0.0;
+  for (int p = 0; p <= probes; ++p) {
+    const double c =
+        lo + wz + (hi - lo - 2.0 * wz) * static_cast<double>(p) / static_cast<double>(probes);
+    detail::CalLocalFit f;
+    if (inside(c, wz) && detail::cal_local_fit(x, y, c, wz, 2, res, f)) {
+      max_slope =
+          std::max(max_slope, std::abs(f.c(1)) - 3.0 * std::sqrt(std::max(f.cov(1, 1), 0.0)));
+    }
+  }
+  // Both checks allow for the slope's own 3-sigma noise: they fail on a significant mismatch,
+  // and a noise-dominated sweep is caught by the precision check below.
+  const double slope_sd = std::sqrt(std::max(line.cov(1, 1), 0.0));
+  const bool ratio_ok = std::abs(std::abs(slope) - r.amplitude) <=
+                        options.slope_tolerance * r.amplitude + 3.0 * slope_sd;
+  const bool extreme_ok =
+      std::abs(slope) + 3.0 * slope_sd >= (1.0 - options.slope_tolerance) * max_slope;
+  r.offset = -gain * r.zero_torque_counts;
+  r.offset_std =
+      std::abs(gain) * std::sqrt(line.cov(0, 0) + slope * slope * std::max(var_qext, 0.0));
+  const bool precise = 3.0 * r.offset_std <= options.offset_tolerance;
+  r.trusted = ratio_ok && extreme_ok && precise;
+  if (!ratio_ok) {
+    r.message += "joint " + std::to_string(joint) + ": slope at q_zero is " +
+                 detail::cal_num(r.slope_ratio) +
+                 " x the amplitude (1 for a gravity sinusoid): the counts are not one cycle per "
+                 "turn here (contact, cable, wrong extremum?). ";
+  }
+  if (!extreme_ok) {
+    r.message += "joint " + std::to_string(joint) + ": the slope at q_zero (" +
+                 detail::cal_num(std::abs(slope)) + " counts/rad) is not the sweep's largest (" +
+                 detail::cal_num(max_slope) + "). ";
+  }
+  if (!precise) {
+    r.message += "joint " + std::to_string(joint) + ": offset uncertain by " +
+                 detail::cal_num(r.offset_std) + " N m (1 sigma) > tolerance " +
+                 detail::cal_num(options.offset_tolerance) + " / 3; sweep more samples";
+  }
+  return r;
+}
+
+/// \brief Options of `fit_joint_gains_offsets`.
+struct JointFitOptions {
+  double gain_tolerance = 0.01;   ///< trusted when 3 sigma of the gain is within this fraction
+  double offset_tolerance = 0.1;  ///< trusted when 3 sigma of the offset is within [N·m]
+  /// Trusted only when the gravity-torque range a joint saw is at least this many times the
+  /// RMS of its fit residual (in N·m).
+  double min_excitation_ratio = 20.0;
+  double count_resolution = 1.0;  ///< size of one count step (integer counts: 1)
+};
+
+/// \brief Fit report of one joint.
+struct JointFit {
+  int joint = 0;                     ///< 1..dof
+  double gain = 0.0;                 ///< [N·m per count] (the prior's when not identifiable)
+  double offset = 0.0;               ///< [N·m] (the prior's when not identifiable)
+  double gain_std = 0.0;             ///< 1 sigma [N·m per count]
+  double offset_std = 0.0;           ///< 1 sigma [N·m]
+  double residual_rms = 0.0;         ///< RMS of model torque - calibrated torque [N·m]
+  double residual_rms_counts = 0.0;  ///< the same in counts
+  double condition_number = 0.0;     ///< of the column-scaled regressors [torque, 1]
+  double excitation = 0.0;           ///< range (max - min) of the model gravity torque seen [N·m]
+  double excitation_ratio = 0.0;     ///< excitation / residual_rms
+  bool identifiable = false;         ///< the torque varied and the counts followed it
+  bool trusted = false;              ///< see `fit_joint_gains_offsets`
+  std::string message;               ///< why not trusted (empty when trusted)
+};
+
+/// \brief Report of `fit_joint_gains_offsets`: the calibration and one `JointFit` per joint.
+template <int Dof>
+struct JointFitReport {
+  JointTorqueCalibration<Dof> calibration;  ///< identifiable joints fitted, others the prior's
+  std::array<JointFit, static_cast<std::size_t>(Dof)> joints{};  ///< joint i at index i-1
+  int samples = 0;                                               ///< samples used
+
+  /// \brief True when every joint's fit is trusted.
+  [[nodiscard]] bool all_trusted() const noexcept {
+    return std::all_of(joints.begin(), joints.end(), [](const JointFit& j) { return j.trusted; });
+  }
+};
+
+/// \brief Joint least-squares fit of gain and offset of every joint at once, against the
+/// chain's gravity model, over any slow motion (beyond the thesis; no known mass needed).
+///
+/// For every sample the model holding torque `tau_model = g(q)` (with `payload`) is computed;
+/// per joint the counts are regressed on it, `counts = alpha * tau_model + beta` (noise is in
+/// the counts, the model torque is exact, so this direction is unbiased), giving
+/// `gain = 1 / alpha` and `offset = -beta / alpha`, with standard errors from the regression's
+/// covariance (delta method).
+/// Criterion for "too short to trust", per joint: trusted when (1) the range of gravity torque
+/// the joint saw is at least `min_excitation_ratio` (default 20) times the RMS of its residual
+/// in N·m — the sweep's signal must stand clear of everything the model does not explain,
+/// since the standard errors assume white residuals and shrink with the sample count however
+/// little the joint was excited — and (2) 3 sigma of the gain is within `gain_tolerance` and
+/// 3 sigma of the offset within `offset_tolerance`. A joint whose model torque does not vary
+/// (e.g. a roll axis with its CoG on the axis, or the last joint with no tool) is not
+/// identifiable: it keeps the `prior`'s gain and offset and says so.
+/// Quasi-static: inertia and Coriolis torques are neglected (thesis §6), so move slowly.
+/// Refusals: sizes differ or fewer than 3 samples; NaN/Inf; a joint vector the chain state
+/// rejects.
+/// \param[in] chain   the chain (mount and tool as during the motion)
+/// \param[in] q       joint samples [rad]
+/// \param[in] counts  raw count samples, same length
+/// \param[in] payload mass carried at the tool during the motion
+/// \param[in] options tolerances
+/// \param[in] prior   values kept for joints that cannot be identified
+/// \return the calibration and the per-joint report
+template <class ChainT>
+Expected<JointFitReport<ChainT::dof>> fit_joint_gains_offsets(
+    const ChainT& chain,
+    const std::vector<typename ChainT::JointVector>& q,
+    const std::vector<typename ChainT::JointVector>& counts,
+    const Payload& payload = {},
+    const JointFitOptions& options = {},
+    const JointTorqueCalibration<ChainT::dof>& prior = {}) {
+  constexpr int dof = ChainT::dof;
+  constexpr const char* what = "joint gain/offset fit";
+  if (q.size() != counts.size()) {
+    return make_error(Errc::invalid_argument, std::string(what) + ": " + std::to_string(q.size()) +
+                                                  " joint samples but " +
+                                                  std::to_string(counts.size()) + " count samples");
+  }
+  if (Status s = detail::check_joint_series(q, what, "joint", 3); !s) {
+    return s.error();
+  }
+  if (Status s = detail::check_joint_series(counts, what, "count", 3); !s) {
+    return s.error();
+  }
+  const auto n = static_cast<Eigen::Index>(q.size());
+  Eigen::MatrixXd tau(n, dof);
+  ChainState<ChainT> state(chain);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    typename ChainT::JointVector t;
+    if (!state.update(q[static_cast<std::size_t>(k)]) ||
+        !gravity_torques(state, chain.gravity_base(), payload, t)) {
+      return make_error(Errc::invalid_argument, std::string(what) + ": sample " +
+                                                    std::to_string(k) +
+                                                    ": the gravity model rejected it (payload "
+                                                    "not finite?)");
+    }
+    tau.row(k) = t.transpose();
+  }
+  JointFitReport<dof> rep;
+  rep.samples = static_cast<int>(n);
+  rep.calibration = prior;
+  const double res = options.count_resolution;
+  for (Eigen::Index i = 0; i < dof; ++i) {
+    JointFit& f = rep.joints[static_cast<std::size_t>(i)];
+    f.joint = static_cast<int>(i + 1);
+    f.gain = prior.gain(i);
+    f.offset = prior.offset(i);
+    const std::string name = "joint " + std::to_string(i + 1) + ": ";
+    f.excitation = tau.col(i).maxCoeff() - tau.col(i).minCoeff();
+    Eigen::MatrixXd A(n, 2);
+    A.col(0) = tau.col(i);
+    A.col(1).setOnes();
+    Eigen::VectorXd y(n);
+    for (Eigen::Index k = 0; k < n; ++k) {
+      y(k) = counts[static_cast<std::size_t>(k)](i);
+    }
+    const double scale = 1.0 + tau.col(i).cwiseAbs().maxCoeff();
+    if (!(f.excitation > 1e-9 * scale)) {
+      f.message = name + "the gravity torque about this joint never changed (range " +
+                  detail::cal_num(f.excitation) +
+                  " N m): not identifiable from this motion; prior kept";
+      continue;
+    }
+    const detail::CalLeastSquares ls = detail::cal_least_squares(A, y);
+    f.condition_number = ls.condition;
+    const double alpha = ls.x(0);
+    const double beta = ls.x(1);
+    const double var = std::max(ls.rss / static_cast<double>(n - 2), res * res / 12.0);
+    const Eigen::Matrix2d cov = var * ls.cov_factor;
+    if (!std::isfinite(ls.condition) || !(std::abs(alpha) * f.excitation > 3.0 * std::sqrt(var))) {
+      f.message = name + "the counts follow the model torque by only " +
+                  detail::cal_num(alpha * f.excitation) + " counts over its range of " +
+                  detail::cal_num(f.excitation) + " N m (noise " + detail::cal_num(std::sqrt(var)) +
+                  " counts): the motion is too short to identify this joint (or its sensor "
+                  "does not respond); prior kept";
+      continue;
+    }
+    f.identifiable = true;
+    f.gain = 1.0 / alpha;
+    f.offset = -beta / alpha;
+    f.gain_std = std::sqrt(cov(0, 0)) / (alpha * alpha);
+    const double d_alpha = beta / (alpha * alpha);
+    const double d_beta = -1.0 / alpha;
+    f.offset_std = std::sqrt(std::max(d_alpha * d_alpha * cov(0, 0) + d_beta * d_beta * cov(1, 1) +
+                                          2.0 * d_alpha * d_beta * cov(0, 1),
+                                      0.0));
+    f.residual_rms_counts = std::sqrt(ls.rss / static_cast<double>(n));
+    f.residual_rms = std::abs(f.gain) * std::max(f.residual_rms_counts, res / std::sqrt(12.0));
+    f.excitation_ratio = f.excitation / f.residual_rms;
+    rep.calibration.gain(i) = f.gain;
+    rep.calibration.offset(i) = f.offset;
+    const bool excited = f.excitation_ratio >= options.min_excitation_ratio;
+    const bool gain_ok = 3.0 * f.gain_std <= options.gain_tolerance * std::abs(f.gain);
+    const bool offset_ok = 3.0 * f.offset_std <= options.offset_tolerance;
+    f.trusted = excited && gain_ok && offset_ok;
+    if (!excited) {
+      f.message += name + "too short to trust: gravity-torque range " +
+                   detail::cal_num(f.excitation) + " N m is only " +
+                   detail::cal_num(f.excitation_ratio) + " x the residual RMS (need " +
+                   detail::cal_num(options.min_excitation_ratio) +
+                   "); move this joint (or the links beyond it) through a larger range. ";
+    }
+    if (!gain_ok) {
+      f.message +=
+          name + "too short or too noisy to trust: gain uncertain by " +
+          detail::cal_num(100.0 * f.gain_std / std::abs(f.gain)) +
+          " % (1 sigma; need 3 sigma <= " + detail::cal_num(100.0 * options.gain_tolerance) +
+          " %). ";
+    }
+    if (!offset_ok) {
+      f.message += name + "too short or too noisy to trust: offset uncertain by " +
+                   detail::cal_num(f.offset_std) +
+                   " N m (1 sigma; need 3 sigma <= " + detail::cal_num(options.offset_tolerance) +
+                   " N m). ";
+    }
+  }
+  return rep;
+}
+
+}  // namespace forcesense

@@ -1,0 +1,139 @@
+/// \file
+/// \brief `JointTorqueSensors`: a torque sensor in every joint (the RRC K1207i's); models
+/// `JointTorqueArray`.
+///
+/// Sign convention (read this before using the numbers). Component i-1 of the measurement is
+/// the torque the joint's actuator applies about +z of D-H frame i [N·m] — the holding torque,
+/// what a joint torque sensor reads while the arm is still (shared/data/robots/rrc_k1207i.md;
+/// thesis eq. 5-1 calibrates the sensors to this model torque). With the manipulator equation
+/// `M(q) qdd + C(q, qd) qd + g(q) = tau + J_p^T f_ext`, at rest `tau = g(q) - J_p^T f_ext`:
+///   - `internal(state, payload)` is `g(q)` with the payload, the chain's `gravity_torques`;
+///   - `contact_map(state, body, p)` is `-J_p^T`, the change a contact force `f` [N, base axes]
+///     at the point causes: the actuators push back against it. Joints beyond the contact body
+///     have zero rows (their columns of `J_p` are zero). Note the minus sign: a residual
+///     `measured - internal` of a contact is `-J_p^T f`, not `+J_p^T f`.
+/// The two agree: `g(q) = -sum_links J_cog^T (m g_base)`, each weight being a force at its CoG.
+#pragma once
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <Eigen/Core>
+
+#include <forcesense/chain/chain.hpp>
+#include <forcesense/chain/dynamics.hpp>
+#include <forcesense/chain/kinematics.hpp>
+#include <forcesense/chain/state.hpp>
+#include <forcesense/core/spatial.hpp>
+#include <forcesense/core/status.hpp>
+#include <forcesense/sensors/concepts.hpp>
+
+namespace forcesense {
+
+/// \brief Torque sensors about every joint axis of chain `ChainT`; models `JointTorqueArray`.
+///
+/// Invariant: every range is > 0 (possibly +Inf: no saturation check for that joint).
+/// \tparam ChainT a `Chain<Robot>`
+template <class ChainT>
+class JointTorqueSensors {
+ public:
+  /// Torque about each joint axis, holding convention [N·m] (see the file comment).
+  using Measurement = typename ChainT::JointVector;
+  /// Number of joints.
+  static constexpr int size = ChainT::dof;
+  /// Measurement with time stamp, sequence and status.
+  using Sample = SensorSample<Measurement>;
+  /// Map from a force [N, base axes] to the joint torques: `-J_p^T` [m].
+  using ContactMap = Eigen::Matrix<double, size, 3>;
+  /// The chain state read by the per-cycle members.
+  using State = ChainState<ChainT>;
+
+  /// \brief Sensors with unbounded range (no saturation check).
+  JointTorqueSensors() noexcept { limit_.setConstant(std::numeric_limits<double>::infinity()); }
+
+  /// \brief Sensors with a measuring range per joint.
+  /// \param[in] range |torque| at which joint i-1's reading is flagged saturated [N·m], > 0
+  ///                  (+Inf disables the check for that joint)
+  /// \return the sensors, or `invalid_argument` naming the first bad joint (1-based)
+  static Expected<JointTorqueSensors> make(const Measurement& range) {
+    for (Eigen::Index i = 0; i < size; ++i) {
+      if (!(range(i) > 0.0)) {
+        return make_error(Errc::invalid_argument,
+                          "joint torque sensors: range of joint " + std::to_string(i + 1) +
+                              " must be > 0 [N m] (use +Inf for no saturation check)");
+      }
+    }
+    JointTorqueSensors s;
+    s.limit_ = range;
+    return s;
+  }
+
+  /// \brief Per-joint range [N·m].
+  [[nodiscard]] const Measurement& range() const noexcept { return limit_; }
+
+  /// \brief Holding torques of gravity at rest: the chain's `gravity_torques` with the payload,
+  /// gravity `state.chain().gravity_base()`.
+  /// \param[in] state   chain state of this cycle
+  /// \param[in] payload mass [kg] held at the tool frame, CoG in the tool frame [m]
+  /// \return g(q) [N·m]; all NaN when `!state.valid()` (fail-safe)
+  /// \note Real-time: noexcept, no allocation. Thesis §5 (quasi-static gravity model).
+  [[nodiscard]] Measurement internal(const State& state, const Payload& payload) const noexcept {
+    if (!state.valid()) {
+      return Measurement::Constant(std::numeric_limits<double>::quiet_NaN());
+    }
+    Measurement tau;
+    gravity_torques(state, state.chain().gravity_base(), payload, tau);
+    return tau;
+  }
+
+  /// \brief Map from a force at a body point to the joint torque readings: `-J_p^T`, where
+  /// `J_p` is the position Jacobian (d point / d q, base axes) of the point.
+  ///
+  /// Rows of joints beyond `body` are zero; a body outside [0, dof+2] gives a zero map.
+  /// \param[in] state  chain state of this cycle
+  /// \param[in] body   body the point is fixed to (0 base .. dof+2 tool)
+  /// \param[in] p_body the point, in that body's frame [m]
+  /// \return the dof x 3 map [m]; all NaN when `!state.valid()` (fail-safe)
+  /// \note Real-time: noexcept, no allocation.
+  [[nodiscard]] ContactMap contact_map(const State& state,
+                                       int body,
+                                       const Vector3& p_body) const noexcept {
+    if (!state.valid()) {
+      return ContactMap::Constant(std::numeric_limits<double>::quiet_NaN());
+    }
+    if (body < 0 || body > ChainT::tool) {
+      return ContactMap::Zero();
+    }
+    typename ChainT::Jacobian J;
+    jacobian(state, body, p_body, J, Frame::base);
+    return -J.template topRows<3>().transpose();
+  }
+
+  /// \brief Flags a sample: keeps the transport's flags, adds `not_finite` (a torque or the
+  /// time stamp is NaN/Inf) and `saturated` (|torque| >= range); `component` is the first bad
+  /// joint, 0-based.
+  /// \param[in] sample the sample to check
+  /// \return its status
+  /// \note Real-time: noexcept, no allocation.
+  [[nodiscard]] SensorStatus check(const Sample& sample) const noexcept {
+    SensorStatus s = sample.status;
+    if (!std::isfinite(sample.stamp)) {
+      s.set(SampleFlag::not_finite);
+    }
+    for (Eigen::Index i = 0; i < size; ++i) {
+      const double v = sample.value(i);
+      if (!std::isfinite(v)) {
+        s.set(SampleFlag::not_finite, static_cast<int>(i));
+      } else if (std::abs(v) >= limit_(i)) {
+        s.set(SampleFlag::saturated, static_cast<int>(i));
+      }
+    }
+    return s;
+  }
+
+ private:
+  Measurement limit_;
+};
+
+}  // namespace forcesense

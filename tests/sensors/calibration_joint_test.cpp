@@ -1,0 +1,519 @@
+// Joint torque sensor calibration on synthetic data made with the RRC K1207i model and the
+// gains and offsets of thesis Table 6-1, with sensor noise and integer counts: the known-load
+// gain (eq. 5-4), the full-turn and partial-range offsets, and the joint least-squares fit each
+// recover gain within 1 % and offset within 2 in lbf, and their reports say when a sweep is too
+// short to trust.
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <forcesense/chain/chain.hpp>
+#include <forcesense/chain/dynamics.hpp>
+#include <forcesense/chain/kinematics.hpp>
+#include <forcesense/chain/state.hpp>
+#include <forcesense/core/units.hpp>
+#include <forcesense/robots/rrc_k1207i.hpp>
+#include <forcesense/sensors/calibration.hpp>
+
+#include "support/catch.hpp"
+
+namespace {
+
+namespace fs = forcesense;
+using Catch::Matchers::WithinAbs;
+using Catch::Matchers::WithinRel;
+using Arm = fs::Chain<fs::robots::RrcK1207i>;
+using State = fs::ChainState<Arm>;
+using JointVector = Arm::JointVector;
+using Calibration = fs::JointTorqueCalibration<Arm::dof>;
+
+// Thesis Table 6-1 (shared/data/thesis/rrc_k1207i_torque_sensor_calibration.csv): gain in
+// in lbf per count, offset in in lbf. Joint 7 was not calibrated (placeholder -1, 0).
+constexpr std::array<std::array<double, 2>, 7> table_6_1{{{-1.3, -150.0},
+                                                          {-1.23, 120.0},
+                                                          {-1.376, -13.0},
+                                                          {-1.337, 40.0},
+                                                          {-1.55, -18.0},
+                                                          {-1.55, 2.5},
+                                                          {-1.0, 0.0}}};
+
+Calibration thesis_calibration() {
+  Calibration c;
+  for (std::size_t i = 0; i < 7; ++i) {
+    c.gain(static_cast<Eigen::Index>(i)) = fs::units::from_inlbf(table_6_1[i][0]);
+    c.offset(static_cast<Eigen::Index>(i)) = fs::units::from_inlbf(table_6_1[i][1]);
+  }
+  return c;
+}
+
+JointVector from_deg(const std::array<double, 7>& d) {
+  JointVector q;
+  for (std::size_t i = 0; i < 7; ++i) {
+    q(static_cast<Eigen::Index>(i)) = fs::units::from_deg(d[i]);
+  }
+  return q;
+}
+
+// Thesis configurations (rrc_collision_demo.md): joints 1, 3, 5 and joints 2, 4, 6.
+const JointVector q_odd = from_deg({-90, 90, 0, -90, 0, -90, 0});
+const JointVector q_even = from_deg({0, 90, 0, -90, 0, 0, 0});
+
+// Where the bottle hangs: on link 6, 4.8 in from joint 6's axis along y6. In the even
+// configuration this is a horizontal lever of 4.8 in about joint 6 (our reading of the thesis'
+// "4.8 inches from joint 6").
+const fs::Vector3 bottle_point(0.0, fs::units::from_in(4.8), 0.0);
+constexpr int bottle_body = 6;
+
+const double gain_tol = 0.01;                          // 1 %
+const double offset_tol = fs::units::from_inlbf(2.0);  // 2 in lbf
+
+// Synthetic RRC joint torque sensors: counts = round((tau - offset) / gain + noise).
+struct SyntheticRrc {
+  Calibration truth = thesis_calibration();
+  double noise = 1.0;  // counts, 1 sigma
+  std::mt19937 rng;
+
+  explicit SyntheticRrc(unsigned seed) : rng(seed) {}
+
+  // Holding torque of gravity with the chain model [N m].
+  static JointVector gravity(const JointVector& q) {
+    State s;
+    REQUIRE(s.update(q));
+    JointVector tau;
+    REQUIRE(fs::gravity_torques(s, Arm::gravity_base(), fs::Payload{}, tau));
+    return tau;
+  }
+
+  // Holding torque of a mass m hanging at a body point, independently of the chain's dynamics:
+  // the derivative of its potential energy -m g . p(q) by central finite differences of
+  // point_position (h = 1e-6 rad: truncation ~1e-12, rounding ~1e-10 of the torque).
+  static JointVector hanging_torque(const JointVector& q,
+                                    int body,
+                                    const fs::Vector3& p,
+                                    double m) {
+    const double h = 1e-6;
+    JointVector tau;
+    for (Eigen::Index i = 0; i < Arm::dof; ++i) {
+      JointVector qp = q;
+      JointVector qm = q;
+      qp(i) += h;
+      qm(i) -= h;
+      State sp;
+      State sm;
+      REQUIRE(sp.update(qp));
+      REQUIRE(sm.update(qm));
+      const fs::Vector3 dp =
+          (fs::point_position(sp, body, p) - fs::point_position(sm, body, p)) / (2.0 * h);
+      tau(i) = -m * Arm::gravity_base().dot(dp);
+    }
+    return tau;
+  }
+
+  JointVector counts(const JointVector& tau) {
+    std::normal_distribution<double> n(0.0, noise);
+    JointVector c;
+    for (Eigen::Index i = 0; i < Arm::dof; ++i) {
+      c(i) = std::round((tau(i) - truth.offset(i)) / truth.gain(i) + n(rng));
+    }
+    return c;
+  }
+
+  std::vector<JointVector> readings(const JointVector& tau, int n) {
+    std::vector<JointVector> out;
+    for (int k = 0; k < n; ++k) {
+      out.push_back(counts(tau));
+    }
+    return out;
+  }
+
+  // Sweep of one joint from `from` to `to` [rad] in n samples, the others at q0.
+  void sweep(const JointVector& q0,
+             int joint,
+             double from,
+             double to,
+             int n,
+             std::vector<JointVector>& q,
+             std::vector<JointVector>& c) {
+    q.clear();
+    c.clear();
+    for (int k = 0; k < n; ++k) {
+      JointVector x = q0;
+      x(joint - 1) = from + (to - from) * static_cast<double>(k) / static_cast<double>(n - 1);
+      q.push_back(x);
+      c.push_back(counts(gravity(x)));
+    }
+  }
+};
+
+// The known-load procedure of the thesis: empty bottle, then full (1 kg more), in each
+// configuration; returns the gains of joints 1..6.
+struct KnownLoadRun {
+  std::vector<fs::KnownLoadGain> odd;
+  std::vector<fs::KnownLoadGain> even;
+};
+
+KnownLoadRun run_known_load(SyntheticRrc& rrc, int samples) {
+  const double bottle = 0.05;  // empty bottle [kg] (test value; it cancels)
+  const double water = 1.0;    // thesis: 1 kg
+  KnownLoadRun run;
+  for (const bool odd : {true, false}) {
+    const JointVector& q = odd ? q_odd : q_even;
+    const JointVector g = SyntheticRrc::gravity(q);
+    const JointVector empty =
+        g + SyntheticRrc::hanging_torque(q, bottle_body, bottle_point, bottle);
+    const JointVector full =
+        g + SyntheticRrc::hanging_torque(q, bottle_body, bottle_point, bottle + water);
+    const auto before = rrc.readings(empty, samples);
+    const auto loaded = rrc.readings(full, samples);
+    State s;
+    REQUIRE(s.update(q));
+    auto r =
+        fs::gain_from_known_load(s, fs::KnownLoad{bottle_body, bottle_point, water}, before, loaded,
+                                 odd ? std::vector<int>{1, 3, 5} : std::vector<int>{2, 4, 6});
+    REQUIRE(r.has_value());
+    (odd ? run.odd : run.even) = *r;
+  }
+  return run;
+}
+
+}  // namespace
+
+TEST_CASE(
+    "known-load gains (eq. 5-4) recover Table 6-1 within 1 % with the empty bottle "
+    "cancelled",
+    "[sensors][calibration][joint]") {
+  SyntheticRrc rrc(Catch::rngSeed());
+  rrc.noise = 0.5;
+  const KnownLoadRun run = run_known_load(rrc, 5000);  // 100 s per reading at 50 Hz
+  for (const auto* group : {&run.odd, &run.even}) {
+    REQUIRE(group->size() == 3);
+    for (const auto& r : *group) {
+      INFO("joint " << r.joint << ": gain " << r.gain << ", model torque " << r.model_torque
+                    << " N m, delta counts " << r.delta_counts << " +- " << r.delta_counts_std);
+      CHECK_THAT(r.gain, WithinRel(rrc.truth.gain(r.joint - 1), gain_tol));
+      CHECK(r.trusted);
+      CHECK(r.message.empty());
+      CHECK(3.0 * r.relative_uncertainty <= gain_tol);
+    }
+  }
+  // Joint 6's lever in the even configuration is the full 4.8 in: 1 kg * g * 4.8 in.
+  CHECK_THAT(std::abs(run.even[2].model_torque),
+             WithinRel(fs::units::standard_gravity * fs::units::from_in(4.8), 1e-9));
+}
+
+TEST_CASE("known-load gains from few noisy readings are flagged as not trusted",
+          "[sensors][calibration][joint]") {
+  SyntheticRrc rrc(Catch::rngSeed());
+  rrc.noise = 2.0;
+  const KnownLoadRun run = run_known_load(rrc, 50);
+  // Joint 5 (odd configuration) sees only ~0.6 N m: 3.5 counts, against 2 counts of noise.
+  const auto& j5 = run.odd[2];
+  REQUIRE(j5.joint == 5);
+  CHECK_FALSE(j5.trusted);
+  CHECK(j5.message.find("uncertain") != std::string::npos);
+  // Whatever is trusted is within tolerance.
+  for (const auto* group : {&run.odd, &run.even}) {
+    for (const auto& r : *group) {
+      if (r.trusted) {
+        CHECK_THAT(r.gain, WithinRel(rrc.truth.gain(r.joint - 1), gain_tol));
+      }
+    }
+  }
+}
+
+TEST_CASE("known-load gain refuses a joint the load cannot turn and a load that changed nothing",
+          "[sensors][calibration][joint]") {
+  SyntheticRrc rrc(Catch::rngSeed());
+  State s;
+  REQUIRE(s.update(q_odd));
+  const JointVector g = SyntheticRrc::gravity(q_odd);
+  const auto before = rrc.readings(g, 100);
+  const auto loaded =
+      rrc.readings(g + SyntheticRrc::hanging_torque(q_odd, bottle_body, bottle_point, 1.0), 100);
+  SECTION("joint 6 in the odd configuration: no lever") {
+    auto r = fs::gain_from_known_load(s, fs::KnownLoad{bottle_body, bottle_point, 1.0}, before,
+                                      loaded, {6});
+    REQUIRE_FALSE(r.has_value());
+    CHECK(r.code() == fs::Errc::degenerate);
+    CHECK(r.error().message.find("lever") != std::string::npos);
+  }
+  SECTION("no change in counts") {
+    auto r = fs::gain_from_known_load(s, fs::KnownLoad{bottle_body, bottle_point, 1.0}, before,
+                                      before, {1});
+    REQUIRE_FALSE(r.has_value());
+    CHECK(r.code() == fs::Errc::degenerate);
+    CHECK(r.error().message.find("is the load hanging") != std::string::npos);
+  }
+  SECTION("bad arguments") {
+    CHECK(fs::gain_from_known_load(s, fs::KnownLoad{bottle_body, bottle_point, 0.0}, before, loaded,
+                                   {1})
+              .code() == fs::Errc::invalid_argument);
+    CHECK(fs::gain_from_known_load(s, fs::KnownLoad{bottle_body, bottle_point, 1.0}, before, loaded,
+                                   {8})
+              .code() == fs::Errc::invalid_argument);
+    CHECK(
+        fs::gain_from_known_load(s, fs::KnownLoad{bottle_body, bottle_point, 1.0}, {}, loaded, {1})
+            .code() == fs::Errc::too_few_samples);
+    State invalid;
+    CHECK(fs::gain_from_known_load(invalid, fs::KnownLoad{bottle_body, bottle_point, 1.0}, before,
+                                   loaded, {1})
+              .code() == fs::Errc::invalid_argument);
+  }
+}
+
+TEST_CASE("full-turn sweeps of joints 1, 3, 5 recover the offsets within 2 in lbf",
+          "[sensors][calibration][joint]") {
+  SyntheticRrc rrc(Catch::rngSeed());
+  std::vector<JointVector> q;
+  std::vector<JointVector> c;
+  for (const int j : {1, 3, 5}) {
+    rrc.sweep(q_odd, j, -std::numbers::pi, std::numbers::pi, 3601, q, c);  // 0.1 deg steps
+    const auto r = fs::offset_from_full_sweep(q, c, j, rrc.truth.gain(j - 1));
+    REQUIRE(r.has_value());
+    INFO("joint " << j << ": " << r->message);
+    CHECK_THAT(r->offset, WithinAbs(rrc.truth.offset(j - 1), offset_tol));
+    CHECK(r->trusted);
+    CHECK(3.0 * r->offset_std <= 0.1);
+    CHECK_THAT(r->coverage, WithinAbs(2.0 * std::numbers::pi, 1e-9));
+    // The amplitude is the model's gravity-torque amplitude in counts.
+    double amp = 0.0;
+    for (const auto& x : q) {
+      amp = std::max(amp, std::abs(SyntheticRrc::gravity(x)(j - 1)));
+    }
+    CHECK_THAT(r->amplitude, WithinRel(amp / std::abs(rrc.truth.gain(j - 1)), 0.01));
+  }
+}
+
+TEST_CASE("a full-turn sweep that is too short is reported as not trusted",
+          "[sensors][calibration][joint]") {
+  SyntheticRrc rrc(Catch::rngSeed());
+  std::vector<JointVector> q;
+  std::vector<JointVector> c;
+  rrc.sweep(q_odd, 3, fs::units::from_deg(-60.0), fs::units::from_deg(60.0), 1201, q, c);
+  const auto r = fs::offset_from_full_sweep(q, c, 3, rrc.truth.gain(2));
+  REQUIRE(r.has_value());
+  CHECK_FALSE(r->trusted);
+  CHECK(r->message.find("too short to trust") != std::string::npos);
+  SECTION("another joint moving during the sweep is refused") {
+    q[100](1) += fs::units::from_deg(2.0);
+    const auto bad = fs::offset_from_full_sweep(q, c, 3, rrc.truth.gain(2));
+    REQUIRE_FALSE(bad.has_value());
+    CHECK(bad.error().message.find("joint 2 moved") != std::string::npos);
+  }
+  SECTION("a joint that hardly moved cannot be fitted") {
+    rrc.sweep(q_odd, 3, 0.0, 1e-9, 50, q, c);
+    CHECK(fs::offset_from_full_sweep(q, c, 3, rrc.truth.gain(2)).code() ==
+          fs::Errc::ill_conditioned);
+  }
+}
+
+TEST_CASE(
+    "the partial-range method (extremum, 90 deg step, slope check) recovers the offsets "
+    "of joints 2, 4, 6 within their +-120 deg limits",
+    "[sensors][calibration][joint]") {
+  SyntheticRrc rrc(Catch::rngSeed());
+  std::vector<JointVector> q;
+  std::vector<JointVector> c;
+  for (const int j : {2, 4, 6}) {
+    rrc.sweep(q_even, j, fs::units::from_deg(-120.0), fs::units::from_deg(120.0), 4801, q, c);
+    const auto r = fs::offset_from_extremum(q, c, j, rrc.truth.gain(j - 1));
+    REQUIRE(r.has_value());
+    INFO("joint " << j << ": extremum " << fs::units::to_deg(r->q_extremum) << " deg, zero "
+                  << fs::units::to_deg(r->q_zero) << " deg, " << r->message);
+    CHECK_THAT(r->offset, WithinAbs(rrc.truth.offset(j - 1), offset_tol));
+    CHECK(r->trusted);
+    CHECK_THAT(r->slope_ratio, WithinAbs(1.0, fs::SweepOptions{}.slope_tolerance));
+    CHECK_THAT(std::abs(std::abs(r->q_zero - r->q_extremum) - std::numbers::pi / 2.0),
+               WithinAbs(0.0, 1e-12));
+    // At q_zero the model's gravity torque about the joint is zero (within the angle error).
+    JointVector x = q_even;
+    x(j - 1) = r->q_zero;
+    const double tau0 = SyntheticRrc::gravity(x)(j - 1);
+    CHECK_THAT(tau0, WithinAbs(0.0, offset_tol));
+  }
+}
+
+TEST_CASE(
+    "the partial-range method refuses sweeps without an interior extremum or the 90 deg "
+    "point, and flags a curve that is not one cycle per turn",
+    "[sensors][calibration][joint]") {
+  SyntheticRrc rrc(Catch::rngSeed());
+  std::vector<JointVector> q;
+  std::vector<JointVector> c;
+  // Joint 2's gravity torque peaks at about +34 deg in the even configuration.
+  SECTION("monotonic part only") {
+    rrc.sweep(q_even, 2, fs::units::from_deg(-120.0), fs::units::from_deg(0.0), 1201, q, c);
+    const auto r = fs::offset_from_extremum(q, c, 2, rrc.truth.gain(1));
+    REQUIRE_FALSE(r.has_value());
+    CHECK(r.error().message.find("no interior extremum") != std::string::npos);
+  }
+  SECTION("extremum inside, but 90 deg from it out of reach") {
+    rrc.sweep(q_even, 2, fs::units::from_deg(-20.0), fs::units::from_deg(100.0), 1201, q, c);
+    const auto r = fs::offset_from_extremum(q, c, 2, rrc.truth.gain(1));
+    REQUIRE_FALSE(r.has_value());
+    CHECK(r.error().message.find("does not reach 90 deg") != std::string::npos);
+  }
+  SECTION("two cycles per turn: the slope check fails") {
+    rrc.sweep(q_even, 2, fs::units::from_deg(-120.0), fs::units::from_deg(120.0), 4801, q, c);
+    for (std::size_t k = 0; k < q.size(); ++k) {
+      c[k](1) = std::round(500.0 * std::cos(2.0 * q[k](1)));
+    }
+    const auto r = fs::offset_from_extremum(q, c, 2, rrc.truth.gain(1));
+    REQUIRE(r.has_value());
+    CHECK_FALSE(r->trusted);
+    CHECK(r->message.find("not one cycle per turn") != std::string::npos);
+  }
+}
+
+TEST_CASE("the thesis procedure end to end: known-load gains, then sweep offsets with those gains",
+          "[sensors][calibration][joint]") {
+  SyntheticRrc rrc(Catch::rngSeed());
+  rrc.noise = 0.5;
+  const KnownLoadRun run = run_known_load(rrc, 5000);
+  std::vector<JointVector> q;
+  std::vector<JointVector> c;
+  for (const auto* group : {&run.odd, &run.even}) {
+    for (const auto& g : *group) {
+      const int j = g.joint;
+      const bool odd = j % 2 == 1;
+      if (odd) {
+        rrc.sweep(q_odd, j, -std::numbers::pi, std::numbers::pi, 3601, q, c);
+      } else {
+        rrc.sweep(q_even, j, fs::units::from_deg(-120.0), fs::units::from_deg(120.0), 4801, q, c);
+      }
+      const auto r = odd ? fs::offset_from_full_sweep(q, c, j, g.gain)
+                         : fs::offset_from_extremum(q, c, j, g.gain);
+      REQUIRE(r.has_value());
+      INFO("joint " << j);
+      CHECK_THAT(g.gain, WithinRel(rrc.truth.gain(j - 1), gain_tol));
+      CHECK_THAT(r->offset, WithinAbs(rrc.truth.offset(j - 1), offset_tol));
+    }
+  }
+}
+
+namespace {
+
+// A slow motion through the workspace: every joint oscillates about the even configuration
+// with its own amplitude, frequency and phase (inside the +-120 / +-180 deg working limits).
+void slow_motion(SyntheticRrc& rrc,
+                 double amplitude_deg,
+                 int n,
+                 std::vector<JointVector>& q,
+                 std::vector<JointVector>& c) {
+  q.clear();
+  c.clear();
+  const std::array<double, 7> freq{0.011, 0.017, 0.013, 0.019, 0.023, 0.029, 0.031};  // Hz
+  const std::array<double, 7> phase{0.3, 1.1, 2.0, 0.7, 1.9, 2.7, 0.1};
+  const std::array<double, 7> scale{1.0, 0.5, 1.0, 0.5, 1.0, 0.5, 1.0};
+  for (int k = 0; k < n; ++k) {
+    const double t = static_cast<double>(k) / 50.0;  // 50 Hz
+    JointVector x = q_even;
+    for (std::size_t i = 0; i < 7; ++i) {
+      x(static_cast<Eigen::Index>(i)) += fs::units::from_deg(amplitude_deg * scale[i]) *
+                                         std::sin(2.0 * std::numbers::pi * freq[i] * t + phase[i]);
+    }
+    q.push_back(x);
+    c.push_back(rrc.counts(SyntheticRrc::gravity(x)));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("the joint least-squares fit recovers every calibrated joint from one slow motion",
+          "[sensors][calibration][joint]") {
+  SyntheticRrc rrc(Catch::rngSeed());
+  std::vector<JointVector> q;
+  std::vector<JointVector> c;
+  slow_motion(rrc, 150.0, 6000, q, c);  // two minutes at 50 Hz
+  const auto rep = fs::fit_joint_gains_offsets(Arm{}, q, c);
+  REQUIRE(rep.has_value());
+  CHECK(rep->samples == 6000);
+  for (int j = 1; j <= 6; ++j) {
+    const fs::JointFit& f = rep->joints[static_cast<std::size_t>(j - 1)];
+    INFO("joint " << j << ": " << f.message << " excitation " << f.excitation << " N m, ratio "
+                  << f.excitation_ratio << ", cond " << f.condition_number);
+    CHECK(f.identifiable);
+    CHECK(f.trusted);
+    CHECK_THAT(f.gain, WithinRel(rrc.truth.gain(j - 1), gain_tol));
+    CHECK_THAT(f.offset, WithinAbs(rrc.truth.offset(j - 1), offset_tol));
+    CHECK(rep->calibration.gain(j - 1) == f.gain);
+    CHECK(rep->calibration.offset(j - 1) == f.offset);
+    // Residual: 1 count of noise plus quantisation, in N m.
+    CHECK(f.residual_rms < 1.5 * std::abs(rrc.truth.gain(j - 1)));
+    CHECK(f.condition_number >= 1.0);
+  }
+  // Joint 7 carries no gravity torque (link 7's CoG is on its axis, no tool): not identifiable,
+  // the prior is kept and the report says so.
+  const fs::JointFit& j7 = rep->joints[6];
+  CHECK_FALSE(j7.identifiable);
+  CHECK_FALSE(j7.trusted);
+  CHECK(j7.message.find("not identifiable") != std::string::npos);
+  CHECK(rep->calibration.gain(6) == 1.0);
+  CHECK_FALSE(rep->all_trusted());
+}
+
+TEST_CASE(
+    "the joint least-squares fit says when a motion is too short to trust, and what it "
+    "trusts is right",
+    "[sensors][calibration][joint]") {
+  SyntheticRrc rrc(Catch::rngSeed());
+  std::vector<JointVector> q;
+  std::vector<JointVector> c;
+  SECTION("a 0.5 deg wiggle") {
+    slow_motion(rrc, 0.5, 500, q, c);
+    const auto rep = fs::fit_joint_gains_offsets(Arm{}, q, c);
+    REQUIRE(rep.has_value());
+    for (int j = 1; j <= 6; ++j) {
+      const fs::JointFit& f = rep->joints[static_cast<std::size_t>(j - 1)];
+      INFO(f.message);
+      CHECK_FALSE(f.trusted);
+      CHECK(f.message.find("too short") != std::string::npos);
+    }
+  }
+  SECTION("whatever any motion length trusts is within tolerance") {
+    int trusted = 0;
+    int untrusted = 0;
+    for (const double amp : {0.5, 2.0, 5.0, 15.0, 40.0, 90.0}) {
+      slow_motion(rrc, amp, 2000, q, c);
+      const auto rep = fs::fit_joint_gains_offsets(Arm{}, q, c);
+      REQUIRE(rep.has_value());
+      for (int j = 1; j <= 6; ++j) {
+        const fs::JointFit& f = rep->joints[static_cast<std::size_t>(j - 1)];
+        if (!f.trusted) {
+          ++untrusted;
+          CHECK_FALSE(f.message.empty());
+          continue;
+        }
+        ++trusted;
+        INFO("amplitude " << amp << " deg, joint " << j);
+        CHECK_THAT(f.gain, WithinRel(rrc.truth.gain(j - 1), gain_tol));
+        CHECK_THAT(f.offset, WithinAbs(rrc.truth.offset(j - 1), offset_tol));
+      }
+    }
+    CHECK(trusted > 0);
+    CHECK(untrusted > 0);
+  }
+  SECTION("mismatched and non-finite input is refused") {
+    slow_motion(rrc, 10.0, 100, q, c);
+    c.pop_back();
+    CHECK(fs::fit_joint_gains_offsets(Arm{}, q, c).code() == fs::Errc::invalid_argument);
+    c.push_back(c.back());
+    c[3](2) = std::nan("");
+    CHECK(fs::fit_joint_gains_offsets(Arm{}, q, c).code() == fs::Errc::not_finite);
+  }
+}
+
+TEST_CASE("joint torque calibration applies torque = gain * counts + offset (eq. 5-1)",
+          "[sensors][calibration][joint]") {
+  const Calibration cal = thesis_calibration();
+  JointVector counts;
+  counts << 100, -50, 0, 10, 20, -30, 5;
+  const JointVector tau = cal.torque(counts);
+  // Joint 1 by hand: -1.3 * 100 - 150 = -280 in lbf.
+  CHECK_THAT(tau(0), WithinAbs(fs::units::from_inlbf(-280.0), 1e-12));
+  // Joint 2: -1.23 * -50 + 120 = 181.5 in lbf.
+  CHECK_THAT(tau(1), WithinAbs(fs::units::from_inlbf(181.5), 1e-12));
+}
