@@ -10,7 +10,7 @@
 // sqrt(k) * eps * |sum| and breaks that bound, which the test also shows (so it can fail).
 //
 // Sample count: 1e8 in optimised builds (about a second or two at -O2). Sanitizer builds
-// (FORCESENSE_SANITIZED) run 5e6 and unoptimised builds 1e7, so the test stays well under a
+// (FORCESENSE_SANITIZED) run 2e7 and unoptimised builds 1e7, so the test stays well under a
 // minute there; the bound is the same.
 #include <array>
 #include <cmath>
@@ -25,7 +25,7 @@
 
 namespace {
 #if defined(FORCESENSE_SANITIZED)
-constexpr std::int64_t sample_count = 5'000'000;
+constexpr std::int64_t sample_count = 20'000'000;
 #elif !defined(__OPTIMIZE__)
 constexpr std::int64_t sample_count = 10'000'000;
 #else

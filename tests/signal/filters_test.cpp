@@ -573,6 +573,27 @@ TEST_CASE("SpikeGuard of 5 removes spikes of up to 2 samples and passes steps of
   CHECK(last == 1.0);
 }
 
+TEST_CASE("SpikeGuard finds the median of windows of every odd size",
+          "[signal][filters][spike_guard]") {
+  // A permutation of 1..N (k * 7 mod N + 1 with N not a multiple of 7) has median (N + 1) / 2;
+  // windows up to 15 use the sorting network, larger ones std::nth_element.
+  const auto check_window = [](auto guard, int n) {
+    Filtered<double> out;
+    for (int k = 0; k < n; ++k) {
+      out = guard.push(static_cast<double>((k * 7) % n + 1));
+    }
+    CHECK(out.ok());
+    CHECK(out.value == static_cast<double>((n + 1) / 2));
+  };
+  check_window(SpikeGuard<double, 1>{}, 1);
+  check_window(SpikeGuard<double, 3>{}, 3);
+  check_window(SpikeGuard<double, 5>{}, 5);
+  check_window(SpikeGuard<double, 9>{}, 9);
+  check_window(SpikeGuard<double, 15>{}, 15);
+  check_window(SpikeGuard<double, 17>{}, 17);
+  check_window(SpikeGuard<double, 31>{}, 31);
+}
+
 TEMPLATE_TEST_CASE("SpikeGuard flags a fault until N valid samples follow a NaN or Inf",
                    "[signal][filters][spike_guard][nan]",
                    double,

@@ -20,8 +20,9 @@
 /// - `reset()` returns the filter to its state after construction.
 ///
 /// \code
-/// forcesense::StaleGuard guard = *forcesense::StaleGuard::make({.max_lost = 0, .max_time_gap =
-/// 0.03}); forcesense::BlockAverage<forcesense::Wrench, 10> average;
+/// namespace fs = forcesense;
+/// fs::StaleGuard guard = *fs::StaleGuard::make({.max_lost = 0, .max_time_gap = 0.03});
+/// fs::BlockAverage<fs::Wrench, 10> average;
 /// // per sample:
 /// const bool fresh = guard.check(packet.rdt_sequence, t_now).ok();
 /// if (const auto point = fresh ? average.push(w_s) : average.push_fault()) {
@@ -363,8 +364,8 @@ class LowPass {
 /// A spike shorter than (N + 1) / 2 samples never reaches the output; a step passes with a delay
 /// of (N - 1) / 2 samples. Each component (for a `Wrench`: force x, y, z, torque x, y, z) is the
 /// median of that component over the window, so for vectors the output need not equal any one
-/// sample. Fixed size, no allocation: the median is found with `std::nth_element` on a
-/// `std::array` copy of one component at a time.
+/// sample. Fixed size, no allocation: the median is found on a `std::array` copy of one
+/// component at a time (a branch-free sorting network up to N = 15, `std::nth_element` beyond).
 ///
 /// Failure behaviour: a NaN/Inf sample or `push_fault()` empties the window and makes the output
 /// `fault` (value held) until N valid samples have been pushed since the bad one.
@@ -419,11 +420,29 @@ class SpikeGuard {
       for (std::size_t j = 0; j < N; ++j) {
         column[j] = Tr::get(window_.slots()[j], k);
       }
-      const auto mid = column.begin() + static_cast<std::ptrdiff_t>(N / 2);
-      std::nth_element(column.begin(), mid, column.end());
-      Tr::set(m, k, *mid);
+      Tr::set(m, k, middle_of(column));
     }
     return m;
+  }
+
+  // The middle element of `v` once sorted. Small windows: odd-even transposition sort, N passes
+  // of branch-free compare-exchanges (min/max), which random data cannot make mispredict;
+  // larger ones: std::nth_element.
+  static double middle_of(std::array<double, N>& v) noexcept {
+    if constexpr (N <= 15) {
+      for (std::size_t pass = 0; pass < N; ++pass) {
+        for (std::size_t i = pass % 2; i + 1 < N; i += 2) {
+          const double lo = std::min(v[i], v[i + 1]);
+          v[i + 1] = std::max(v[i], v[i + 1]);
+          v[i] = lo;
+        }
+      }
+      return v[N / 2];
+    } else {
+      const auto mid = v.begin() + static_cast<std::ptrdiff_t>(N / 2);
+      std::nth_element(v.begin(), mid, v.end());
+      return *mid;
+    }
   }
 
   detail::ValidWindow<T, N> window_{};
