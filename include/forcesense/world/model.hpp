@@ -1,0 +1,857 @@
+/// \file
+/// \brief `WorldModel`: named geometric features with covariance, provenance and time, and the
+/// fusion of a vision prior with touch measurements in information form.
+///
+/// Every feature is expressed in one fixed world frame (the robot's Global or base frame) and
+/// carries a covariance over a minimal local parameterisation (a "chart") around its current
+/// value. The charts, the covariance sizes and the units:
+///
+/// | feature         | value                                 | DOF | chart: value ⊞ δ |
+/// |-----------------|---------------------------------------|-----|--------------------------------------------------|
+/// | `PointFeature`  | position p [m]                        | 3   | p + δ | | `PlaneFeature`  |
+/// unit normal n, offset d: n · x = d [m]| 3   | n' = N(n + B(n) δ₀₁), d' = d + δ₂ | |
+/// `LineFeature`   | point p [m], unit direction u         | 4   | u' = N(u + B(u) δ₀₁), p' = p +
+/// B(u) δ₂₃           | | `CircleFeature` | centre c [m], radius r [m], unit axis a| 6  | c + δ₀₁₂,
+/// r + δ₃, a' = N(a + B(a) δ₄₅)            | | `FrameFeature`  | T_world_frame | 6   | p + δ₀₁₂, R'
+/// = Exp(δ₃₄₅) R (world-axis rotation) | | `CurveFeature`  | coefficients c₀..c_k of y = Σ c_i xⁱ
+/// | k+1 | c + δ                                            |
+///
+/// N(v) = v / |v|, and `B(n) = tangent_basis(n)` is a fixed orthonormal basis of the plane
+/// perpendicular to n. So a plane's covariance is 3x3 over (two normal tilts [rad], offset [m]),
+/// a line's 4x4 over (two direction tilts [rad], two offsets across the line [m]), a circle's
+/// 6x6 over (centre [m], radius [m], two axis tilts [rad]) and a frame's 6x6 over (position [m],
+/// rotation vector in world axes [rad]). Angles are small tilts: for a tilt δ the normal turns by
+/// atan|δ| ≈ |δ|. A line's reference point stays in the plane through it perpendicular to u.
+/// Planes, lines and circle axes have no sign of their own: (n, d) is the same plane as
+/// (−n, −d), so a measurement is flipped to agree with the estimate before fusion.
+///
+/// Fusion (the information filter's measurement update, Thrun, Burgard and Fox, Probabilistic
+/// Robotics, 2005, section 3.5, done in a local chart as in Solà, Deray and Atchuthan, "A micro
+/// Lie theory for state estimation in robotics", 2018): the measurement is expressed in the
+/// estimate's chart, z = x_est ⊟ x_meas, with its covariance carried over by the chart Jacobian J,
+/// R = J Σ_meas Jᵀ. The informations add, `Y = Σ_est⁻¹ + R⁻¹`, `y = R⁻¹ z` (the estimate sits at
+/// the chart's origin), the step is `δ = Y⁻¹ y`, the new value `x_est ⊞ δ`, and the new covariance
+/// `Y⁻¹` re-expressed in the new value's chart. For points and curves this is exact; for the others
+/// it is one Gauss-Newton step, accurate while the two inputs differ by a few degrees (measurements
+/// more than 60 degrees apart in direction are refused as `incompatible`). Chart Jacobians are
+/// central differences over fixed-size matrices (no allocation).
+///
+/// Set-up (constructing the model, `add`) may allocate and returns `Status`. `fuse` and
+/// `replace` on an existing feature are per-cycle: noexcept, no allocation, result code.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <type_traits>
+#include <variant>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <forcesense/core/spatial.hpp>
+#include <forcesense/core/status.hpp>
+
+namespace forcesense {
+
+/// \brief Where a measurement came from.
+enum class Source : std::uint8_t {
+  vision = 1,          ///< a camera or depth image (e.g. the operator-clicked latch and its line)
+  touch = 2,           ///< contact found with the force sensor
+  operator_input = 4,  ///< entered by a person (a prior from a drawing, a correction)
+};
+
+/// \brief Short name of a source, for messages and logs.
+constexpr std::string_view to_string(Source s) noexcept {
+  switch (s) {
+    case Source::vision:
+      return "vision";
+    case Source::touch:
+      return "touch";
+    case Source::operator_input:
+      return "operator_input";
+  }
+  return "unknown";
+}
+
+/// \brief Which kind of geometry a feature is.
+enum class FeatureKind : std::uint8_t { point, plane, line, circle, frame, curve };
+
+/// \brief Short name of a feature kind, for messages.
+constexpr std::string_view to_string(FeatureKind k) noexcept {
+  switch (k) {
+    case FeatureKind::point:
+      return "point";
+    case FeatureKind::plane:
+      return "plane";
+    case FeatureKind::line:
+      return "line";
+    case FeatureKind::circle:
+      return "circle";
+    case FeatureKind::frame:
+      return "frame";
+    case FeatureKind::curve:
+      return "curve";
+  }
+  return "unknown";
+}
+
+/// \brief A fixed orthonormal basis [e1 e2] of the plane perpendicular to the unit vector n; the
+/// charts of planes, lines and circles use it.
+///
+/// With a the world axis least aligned with n (smallest |n_i|, the first on ties),
+/// `e1 = (n × a) / |n × a|` and `e2 = n × e1`, so (e1, e2, n) is right-handed.
+/// \param[in] n unit vector (not checked)
+/// \return the 3x2 matrix [e1 e2]
+/// \note Real-time: noexcept, no allocation.
+inline Eigen::Matrix<double, 3, 2> tangent_basis(const Vector3& n) noexcept {
+  Eigen::Index i = 0;
+  n.cwiseAbs().minCoeff(&i);
+  const Vector3 e1 = n.cross(Vector3::Unit(i)).normalized();
+  Eigen::Matrix<double, 3, 2> B;
+  B.col(0) = e1;
+  B.col(1) = n.cross(e1);
+  return B;
+}
+
+namespace detail {
+
+// Cosine below which two directions are not the same feature's (60 degrees): the projective
+// chart's linearisation is unreliable beyond it.
+inline constexpr double min_direction_alignment = 0.5;
+
+inline Matrix3 so3_exp(const Vector3& phi) noexcept {
+  const double angle = phi.norm();
+  if (angle < 1e-12) {
+    return Matrix3::Identity() + skew(phi);
+  }
+  return Eigen::AngleAxisd(angle, phi / angle).toRotationMatrix();
+}
+
+inline Vector3 so3_log(const Matrix3& R) noexcept {
+  const Eigen::AngleAxisd aa(R);
+  return aa.angle() * aa.axis();
+}
+
+// Unit vector n ⊞ t in the projective chart, and its inverse, v expressed at n.
+inline Vector3 direction_retract(const Vector3& n, const Eigen::Vector2d& t) noexcept {
+  return (n + tangent_basis(n) * t).normalized();
+}
+
+inline Eigen::Vector2d direction_local(const Vector3& n, const Vector3& v) noexcept {
+  return tangent_basis(n).transpose() * v / n.dot(v);
+}
+
+inline bool is_unit(const Vector3& v) noexcept {
+  return v.allFinite() && std::abs(v.norm() - 1.0) < 1e-9;
+}
+
+}  // namespace detail
+
+/// \brief A point, e.g. the latch. Covariance over the position [m²].
+struct PointFeature {
+  static constexpr FeatureKind kind = FeatureKind::point;  ///< feature kind
+  static constexpr int dof = 3;                            ///< chart dimension
+  using Tangent = Eigen::Matrix<double, dof, 1>;           ///< chart coordinates
+  using Covariance = Eigen::Matrix<double, dof, dof>;      ///< covariance over the chart
+
+  Vector3 position = Vector3::Zero();              ///< in the world frame [m]
+  Covariance covariance = Covariance::Identity();  ///< of the position [m²]
+
+  /// \brief The value moved by δ in this feature's chart (covariance kept).
+  [[nodiscard]] PointFeature retract(const Tangent& d) const noexcept {
+    PointFeature f = *this;
+    f.position += d;
+    return f;
+  }
+
+  /// \brief Chart coordinates of `o` around this value: `retract(local(o))` is `o`.
+  [[nodiscard]] Tangent local(const PointFeature& o) const noexcept {
+    return o.position - position;
+  }
+
+  /// \brief True when `o` can be expressed in this feature's chart.
+  [[nodiscard]] bool compatible(const PointFeature& /*o*/) const noexcept { return true; }
+
+  /// \brief Normalises the value in place; false when it is not finite.
+  bool normalise() noexcept { return position.allFinite(); }
+};
+
+/// \brief A plane `n · x = d` with unit normal n, e.g. a door face or table top. Covariance over
+/// (two tilts of n along `tangent_basis(n)` [rad], d [m]).
+struct PlaneFeature {
+  static constexpr FeatureKind kind = FeatureKind::plane;  ///< feature kind
+  static constexpr int dof = 3;                            ///< chart dimension
+  using Tangent = Eigen::Matrix<double, dof, 1>;           ///< chart coordinates
+  using Covariance = Eigen::Matrix<double, dof, dof>;      ///< covariance over the chart
+
+  Vector3 normal = Vector3::UnitZ();               ///< unit normal, in the world frame [-]
+  double offset = 0.0;                             ///< d: signed distance of the origin [m]
+  Covariance covariance = Covariance::Identity();  ///< over (tilt₁, tilt₂ [rad], d [m])
+
+  /// \brief The value moved by δ in this feature's chart (covariance kept).
+  [[nodiscard]] PlaneFeature retract(const Tangent& d) const noexcept {
+    PlaneFeature f = *this;
+    f.normal = detail::direction_retract(normal, d.head<2>());
+    f.offset += d(2);
+    return f;
+  }
+
+  /// \brief Chart coordinates of `o` around this value (flipped to agree with this normal).
+  [[nodiscard]] Tangent local(const PlaneFeature& o) const noexcept {
+    const double s = normal.dot(o.normal) < 0.0 ? -1.0 : 1.0;
+    Tangent t;
+    t << detail::direction_local(normal, s * o.normal), s * o.offset - offset;
+    return t;
+  }
+
+  /// \brief True when the normals are within 60 degrees (either sign).
+  [[nodiscard]] bool compatible(const PlaneFeature& o) const noexcept {
+    return std::abs(normal.dot(o.normal)) >= detail::min_direction_alignment;
+  }
+
+  /// \brief Makes the normal unit length (scaling d with it); false when not finite or zero.
+  bool normalise() noexcept {
+    const double len = normal.norm();
+    if (!normal.allFinite() || !std::isfinite(offset) || !(len > 0.0)) {
+      return false;
+    }
+    normal /= len;
+    offset /= len;
+    return true;
+  }
+};
+
+/// \brief An infinite line, e.g. a hinge axis or an edge. Covariance over (two tilts of u along
+/// `tangent_basis(u)` [rad], two offsets of the point across the line along the same basis [m]).
+struct LineFeature {
+  static constexpr FeatureKind kind = FeatureKind::line;  ///< feature kind
+  static constexpr int dof = 4;                           ///< chart dimension
+  using Tangent = Eigen::Matrix<double, dof, 1>;          ///< chart coordinates
+  using Covariance = Eigen::Matrix<double, dof, dof>;     ///< covariance over the chart
+
+  Vector3 point = Vector3::Zero();                 ///< a point on the line, world frame [m]
+  Vector3 direction = Vector3::UnitZ();            ///< unit direction, world frame [-]
+  Covariance covariance = Covariance::Identity();  ///< over (tilt₁, tilt₂ [rad], b₁, b₂ [m])
+
+  /// \brief The value moved by δ in this feature's chart (covariance kept).
+  [[nodiscard]] LineFeature retract(const Tangent& d) const noexcept {
+    LineFeature f = *this;
+    f.direction = detail::direction_retract(direction, d.head<2>());
+    f.point = point + tangent_basis(direction) * d.tail<2>();
+    return f;
+  }
+
+  /// \brief Chart coordinates of `o` around this value: its direction's tilts and where it
+  /// crosses the plane through `point` perpendicular to `direction`.
+  [[nodiscard]] Tangent local(const LineFeature& o) const noexcept {
+    const Vector3 u = normal_sign(o) * o.direction;
+    const Vector3 q = o.point + u * (direction.dot(point - o.point) / direction.dot(u));
+    Tangent t;
+    t << detail::direction_local(direction, u), tangent_basis(direction).transpose() * (q - point);
+    return t;
+  }
+
+  /// \brief True when the directions are within 60 degrees (either sign).
+  [[nodiscard]] bool compatible(const LineFeature& o) const noexcept {
+    return std::abs(direction.dot(o.direction)) >= detail::min_direction_alignment;
+  }
+
+  /// \brief Makes the direction unit length; false when not finite or zero.
+  bool normalise() noexcept {
+    const double len = direction.norm();
+    if (!direction.allFinite() || !point.allFinite() || !(len > 0.0)) {
+      return false;
+    }
+    direction /= len;
+    return true;
+  }
+
+ private:
+  [[nodiscard]] double normal_sign(const LineFeature& o) const noexcept {
+    return direction.dot(o.direction) < 0.0 ? -1.0 : 1.0;
+  }
+};
+
+/// \brief A circle in space, e.g. the latch's path about the hinge (centre on the hinge axis,
+/// radius = door radius, axis = hinge direction). Covariance over (centre [m], radius [m], two
+/// tilts of the axis along `tangent_basis(axis)` [rad]).
+struct CircleFeature {
+  static constexpr FeatureKind kind = FeatureKind::circle;  ///< feature kind
+  static constexpr int dof = 6;                             ///< chart dimension
+  using Tangent = Eigen::Matrix<double, dof, 1>;            ///< chart coordinates
+  using Covariance = Eigen::Matrix<double, dof, dof>;       ///< covariance over the chart
+
+  Vector3 centre = Vector3::Zero();                ///< in the world frame [m]
+  double radius = 1.0;                             ///< [m], > 0
+  Vector3 axis = Vector3::UnitZ();                 ///< unit normal of the circle's plane [-]
+  Covariance covariance = Covariance::Identity();  ///< over (c [m], r [m], tilt₁, tilt₂ [rad])
+
+  /// \brief The value moved by δ in this feature's chart (covariance kept).
+  [[nodiscard]] CircleFeature retract(const Tangent& d) const noexcept {
+    CircleFeature f = *this;
+    f.centre += d.head<3>();
+    f.radius += d(3);
+    f.axis = detail::direction_retract(axis, d.tail<2>());
+    return f;
+  }
+
+  /// \brief Chart coordinates of `o` around this value (axis flipped to agree).
+  [[nodiscard]] Tangent local(const CircleFeature& o) const noexcept {
+    const double s = axis.dot(o.axis) < 0.0 ? -1.0 : 1.0;
+    Tangent t;
+    t << o.centre - centre, o.radius - radius, detail::direction_local(axis, s * o.axis);
+    return t;
+  }
+
+  /// \brief True when the axes are within 60 degrees (either sign).
+  [[nodiscard]] bool compatible(const CircleFeature& o) const noexcept {
+    return std::abs(axis.dot(o.axis)) >= detail::min_direction_alignment;
+  }
+
+  /// \brief Makes the axis unit length; false when not finite, zero, or radius ≤ 0.
+  bool normalise() noexcept {
+    const double len = axis.norm();
+    if (!axis.allFinite() || !centre.allFinite() || !(len > 0.0) || !(radius > 0.0) ||
+        !std::isfinite(radius)) {
+      return false;
+    }
+    axis /= len;
+    return true;
+  }
+};
+
+/// \brief A frame, e.g. the workpiece frame. Covariance over (position [m], rotation vector in
+/// world axes [rad]): `R' = Exp(φ) R`.
+struct FrameFeature {
+  static constexpr FeatureKind kind = FeatureKind::frame;  ///< feature kind
+  static constexpr int dof = 6;                            ///< chart dimension
+  using Tangent = Eigen::Matrix<double, dof, 1>;           ///< chart coordinates
+  using Covariance = Eigen::Matrix<double, dof, dof>;      ///< covariance over the chart
+
+  Isometry3 T_world_frame = Isometry3::Identity();  ///< pose of the frame in the world [m]
+  Covariance covariance = Covariance::Identity();   ///< over (p [m], φ [rad]), world axes
+
+  /// \brief The value moved by δ in this feature's chart (covariance kept).
+  [[nodiscard]] FrameFeature retract(const Tangent& d) const noexcept {
+    FrameFeature f = *this;
+    f.T_world_frame.translation() += d.head<3>();
+    f.T_world_frame.linear() = detail::so3_exp(d.tail<3>()) * T_world_frame.linear();
+    return f;
+  }
+
+  /// \brief Chart coordinates of `o` around this value.
+  [[nodiscard]] Tangent local(const FrameFeature& o) const noexcept {
+    Tangent t;
+    t << o.T_world_frame.translation() - T_world_frame.translation(),
+        detail::so3_log(o.T_world_frame.linear() * T_world_frame.linear().transpose());
+    return t;
+  }
+
+  /// \brief Always true: any two rotations have a chart difference (angles below 180 degrees).
+  [[nodiscard]] bool compatible(const FrameFeature& /*o*/) const noexcept { return true; }
+
+  /// \brief Re-orthonormalises the rotation; false when not finite or far from a rotation
+  /// (`|RᵀR − I| > 1e-6` or det < 0).
+  bool normalise() noexcept {
+    const Matrix3 R = T_world_frame.linear();
+    if (!T_world_frame.matrix().allFinite() ||
+        (R.transpose() * R - Matrix3::Identity()).norm() > 1e-6 || R.determinant() < 0.0) {
+      return false;
+    }
+    T_world_frame.linear() = Eigen::Quaterniond(R).normalized().toRotationMatrix();
+    return true;
+  }
+};
+
+/// \brief A polynomial curve `y = Σ c_i xⁱ`, i = 0..order, in coordinates the caller names
+/// (e.g. x and y of a workpiece frame, from a polynomial fit). Covariance over the coefficients.
+/// Curves fuse only with curves of the same order.
+struct CurveFeature {
+  static constexpr FeatureKind kind = FeatureKind::curve;  ///< feature kind
+  static constexpr int max_coefficients = 8;               ///< order ≤ 7
+  /// Coefficients c₀..c_order; fixed storage, never allocates.
+  using Coefficients = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, max_coefficients, 1>;
+  /// Covariance of the coefficients; fixed storage, never allocates.
+  using Covariance =
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, max_coefficients, max_coefficients>;
+
+  Coefficients coefficients = Coefficients::Zero(1);   ///< c₀..c_order [units of y / xⁱ]
+  Covariance covariance = Covariance::Identity(1, 1);  ///< of the coefficients
+
+  /// \brief Polynomial order (number of coefficients − 1).
+  [[nodiscard]] int order() const noexcept { return static_cast<int>(coefficients.size()) - 1; }
+
+  /// \brief y at x, by Horner's rule.
+  [[nodiscard]] double operator()(double x) const noexcept {
+    double y = 0.0;
+    for (Eigen::Index i = coefficients.size() - 1; i >= 0; --i) {
+      y = y * x + coefficients(i);
+    }
+    return y;
+  }
+
+  /// \brief True when both have the same order.
+  [[nodiscard]] bool compatible(const CurveFeature& o) const noexcept {
+    return o.coefficients.size() == coefficients.size();
+  }
+
+  /// \brief False when not finite, empty, or the covariance's size does not match.
+  bool normalise() noexcept {
+    return coefficients.size() >= 1 && coefficients.allFinite() &&
+           covariance.rows() == coefficients.size() && covariance.cols() == coefficients.size();
+  }
+};
+
+/// \brief Any feature; the alternatives are in `FeatureKind` order.
+using Feature = std::
+    variant<PointFeature, PlaneFeature, LineFeature, CircleFeature, FrameFeature, CurveFeature>;
+static_assert(std::variant_size_v<Feature> == 6 &&
+              std::is_same_v<
+                  std::variant_alternative_t<static_cast<std::size_t>(FeatureKind::curve), Feature>,
+                  CurveFeature>);
+
+/// \brief A feature name of at most 31 characters, stored in place (never allocates).
+class FeatureName {
+ public:
+  static constexpr std::size_t max_length = 31;  ///< longest accepted name
+
+  /// \brief The empty name.
+  constexpr FeatureName() = default;
+
+  /// \brief From a string literal, checked at compile time.
+  template <std::size_t N>
+  consteval FeatureName(const char (&s)[N]) {  // NOLINT(google-explicit-constructor)
+    static_assert(N >= 2 && N - 1 <= max_length, "a feature name has 1 to 31 characters");
+    for (std::size_t i = 0; i + 1 < N; ++i) {
+      chars_[i] = s[i];
+    }
+    size_ = static_cast<std::uint8_t>(N - 1);
+  }
+
+  /// \brief From any string; an error when it is empty or longer than `max_length`.
+  static Expected<FeatureName> make(std::string_view s) {
+    if (s.empty() || s.size() > max_length) {
+      return make_error(Errc::invalid_argument, "feature name '" + std::string(s) + "' has " +
+                                                    std::to_string(s.size()) +
+                                                    " characters; use 1 to 31");
+    }
+    FeatureName n;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      n.chars_[i] = s[i];
+    }
+    n.size_ = static_cast<std::uint8_t>(s.size());
+    return n;
+  }
+
+  /// \brief The name's characters.
+  [[nodiscard]] constexpr std::string_view view() const noexcept { return {chars_.data(), size_}; }
+
+ private:
+  std::array<char, max_length + 1> chars_{};
+  std::uint8_t size_ = 0;
+};
+
+/// \brief A named feature with its provenance.
+struct FeatureRecord {
+  FeatureName name;                        ///< unique within the model
+  Feature feature;                         ///< value and covariance
+  Source source = Source::operator_input;  ///< source of the most recent measurement
+  std::uint8_t sources = 0;                ///< bitwise OR of every `Source` that contributed
+  double time = 0.0;                       ///< time stamp of the most recent measurement [s]
+  int measurements = 0;                    ///< measurements fused so far (1 after `add`)
+
+  /// \brief True when a measurement from `s` has contributed.
+  [[nodiscard]] bool has_source(Source s) const noexcept {
+    return (sources & static_cast<std::uint8_t>(s)) != 0;
+  }
+
+  /// \brief The feature's kind (the variant's alternatives are in `FeatureKind` order).
+  [[nodiscard]] FeatureKind kind() const noexcept {
+    return static_cast<FeatureKind>(feature.index());
+  }
+};
+
+/// \brief Outcome of `WorldModel::fuse` / `replace`.
+enum class FuseStatus : std::uint8_t {
+  fused,           ///< done
+  not_found,       ///< no feature of that name
+  wrong_kind,      ///< the feature of that name has another kind
+  invalid_value,   ///< NaN/Inf, zero direction, radius ≤ 0, or a non-rotation
+  bad_covariance,  ///< a covariance (or the fused information) is not positive definite
+  incompatible,    ///< directions more than 60 degrees apart, or curves of different order
+};
+
+/// \brief Short name of a fuse status, for messages and logs.
+constexpr std::string_view to_string(FuseStatus s) noexcept {
+  switch (s) {
+    case FuseStatus::fused:
+      return "fused";
+    case FuseStatus::not_found:
+      return "not_found";
+    case FuseStatus::wrong_kind:
+      return "wrong_kind";
+    case FuseStatus::invalid_value:
+      return "invalid_value";
+    case FuseStatus::bad_covariance:
+      return "bad_covariance";
+    case FuseStatus::incompatible:
+      return "incompatible";
+  }
+  return "unknown";
+}
+
+/// \brief What `fuse` did: a status and the innovation's squared Mahalanobis distance.
+struct FuseResult {
+  FuseStatus status =
+      FuseStatus::not_found;  ///< `fused` on success; the feature is unchanged otherwise
+  /// `zᵀ (Σ_est + R)⁻¹ z`, χ²-distributed with `dof` degrees of freedom when both inputs are
+  /// right; compare with a χ² quantile to reject outliers. 0 unless fused.
+  double nis = 0.0;
+
+  /// \brief True when fused.
+  [[nodiscard]] bool ok() const noexcept { return status == FuseStatus::fused; }
+};
+
+namespace detail {
+
+// J = ∂ to.local(from.retract(offset + ε)) / ∂ε at ε = 0, by central differences.
+template <class F>
+typename F::Covariance chart_jacobian(const F& from,
+                                      const F& to,
+                                      const typename F::Tangent& offset) noexcept {
+  constexpr double h = 1e-6;
+  typename F::Covariance J;
+  for (Eigen::Index i = 0; i < F::dof; ++i) {
+    typename F::Tangent e = offset;
+    e(i) += h;
+    const typename F::Tangent plus = to.local(from.retract(e));
+    e(i) -= 2.0 * h;
+    J.col(i) = (plus - to.local(from.retract(e))) / (2.0 * h);
+  }
+  return J;
+}
+
+// Information-form fusion at the estimate's chart origin: prior (0, P), measurement (z, R).
+// Writes the step and the fused covariance; false when a matrix is not positive definite.
+template <class Vec, class Mat>
+FuseStatus fuse_information(
+    const Mat& P, const Mat& R, const Vec& z, Vec& delta, Mat& P_post, double& nis) noexcept {
+  const Eigen::Index n = z.size();
+  const Eigen::LLT<Mat> llt_p(P);
+  const Eigen::LLT<Mat> llt_r(R);
+  if (llt_p.info() != Eigen::Success || llt_r.info() != Eigen::Success) {
+    return FuseStatus::bad_covariance;
+  }
+  const Mat I = Mat::Identity(n, n);
+  const Mat Y_r = llt_r.solve(I);
+  const Mat Y = llt_p.solve(I) + Y_r;
+  const Eigen::LLT<Mat> llt_y(Y);
+  if (llt_y.info() != Eigen::Success) {
+    return FuseStatus::bad_covariance;
+  }
+  delta = llt_y.solve(Y_r * z);
+  P_post = llt_y.solve(I);
+  P_post = (0.5 * (P_post + P_post.transpose())).eval();
+  const Eigen::LLT<Mat> llt_s(P + R);
+  nis = z.dot(llt_s.solve(z));
+  if (!delta.allFinite() || !P_post.allFinite() || !std::isfinite(nis)) {
+    return FuseStatus::bad_covariance;
+  }
+  return FuseStatus::fused;
+}
+
+template <class F>
+bool covariance_ok(const F& f) noexcept {
+  using C = typename F::Covariance;
+  if (!f.covariance.allFinite() ||
+      !(f.covariance - f.covariance.transpose()).isZero(1e-9 * (1.0 + f.covariance.norm()))) {
+    return false;
+  }
+  return Eigen::LLT<C>(f.covariance).info() == Eigen::Success;
+}
+
+// Fuses measurement m (value and covariance in its own chart) into estimate e.
+template <class F>
+FuseStatus fuse_feature(F& e, F m, double& nis) noexcept {
+  if (!m.normalise()) {
+    return FuseStatus::invalid_value;
+  }
+  if (!e.compatible(m)) {
+    return FuseStatus::incompatible;
+  }
+  if (!covariance_ok(m)) {
+    return FuseStatus::bad_covariance;
+  }
+  using C = typename F::Covariance;
+  if constexpr (std::is_same_v<F, CurveFeature>) {
+    C P_post;
+    CurveFeature::Coefficients delta;
+    const CurveFeature::Coefficients z = m.coefficients - e.coefficients;
+    const FuseStatus s = fuse_information(e.covariance, m.covariance, z, delta, P_post, nis);
+    if (s == FuseStatus::fused) {
+      e.coefficients += delta;
+      e.covariance = P_post;
+    }
+    return s;
+  } else {
+    using T = typename F::Tangent;
+    const T z = e.local(m);
+    const C J = chart_jacobian(m, e, T::Zero());
+    const C R = J * m.covariance * J.transpose();
+    T delta;
+    C P_post;
+    const FuseStatus s = fuse_information(e.covariance, C((0.5 * (R + R.transpose())).eval()), z,
+                                          delta, P_post, nis);
+    if (s != FuseStatus::fused) {
+      return s;
+    }
+    F post = e.retract(delta);
+    const C G = chart_jacobian(e, post, delta);
+    post.covariance = G * P_post * G.transpose();
+    post.covariance = (0.5 * (post.covariance + post.covariance.transpose())).eval();
+    if (!post.normalise()) {
+      return FuseStatus::invalid_value;
+    }
+    e = post;
+    return FuseStatus::fused;
+  }
+}
+
+}  // namespace detail
+
+/// \brief Named features of the world with covariance, provenance and time; a vision prior is
+/// refined by touches through `fuse`.
+///
+/// Capacity is fixed at construction: `add` (set-up) stores a new feature and may allocate;
+/// `fuse` and `replace` on an existing one never allocate. Names are looked up by linear search
+/// over at most `capacity()` records, each compared in place.
+///
+/// Typical use (the cabinet, thesis section 6.2.2): `add("door_face", vision_plane,
+/// Source::vision, t0)`, then after touching the face `fuse("door_face", touch_plane,
+/// Source::touch, t1)`; `get<PlaneFeature>("door_face")` returns the fused value.
+class WorldModel {
+ public:
+  /// \brief An empty model that can hold `capacity` features.
+  /// \param[in] capacity largest number of features (default 64)
+  explicit WorldModel(std::size_t capacity = 64) : capacity_(capacity) {
+    records_.reserve(capacity);
+  }
+
+  /// \brief Adds a new feature as its first measurement (e.g. a vision prior). Set-up code.
+  /// \param[in] name    unique name, 1 to 31 characters
+  /// \param[in] feature value and covariance (directions are normalised)
+  /// \param[in] source  where it came from
+  /// \param[in] time    time stamp of the measurement [s]
+  /// \return ok, or an error: `invalid_argument` for a bad or duplicate name or a non-finite
+  ///   time or an invalid value (NaN/Inf, zero direction, radius <= 0, non-rotation, curve
+  ///   covariance of the wrong size); `out_of_range` when the model is full; `ill_conditioned`
+  ///   when the covariance is not symmetric positive definite.
+  template <class F>
+  Status add(std::string_view name, const F& feature, Source source, double time) {
+    auto n = FeatureName::make(name);
+    if (!n) {
+      return Error{n.error().code, "WorldModel::add: " + n.error().message};
+    }
+    if (find_record(name) != nullptr) {
+      return make_error(Errc::invalid_argument, "WorldModel::add: a feature named '" +
+                                                    std::string(name) +
+                                                    "' exists already; use fuse or replace");
+    }
+    if (records_.size() >= capacity_) {
+      return make_error(Errc::out_of_range, "WorldModel::add: the model is full (capacity " +
+                                                std::to_string(capacity_) +
+                                                "); construct it with a larger capacity");
+    }
+    if (!std::isfinite(time)) {
+      return make_error(Errc::invalid_argument, "WorldModel::add: time stamp is not finite");
+    }
+    F f = feature;
+    if (!f.normalise()) {
+      return make_error(Errc::invalid_argument,
+                        "WorldModel::add: '" + std::string(name) +
+                            "' has a NaN/Inf value, a zero direction, a radius <= 0, a "
+                            "non-rotation or a covariance of the wrong size");
+    }
+    if (!detail::covariance_ok(f)) {
+      return make_error(Errc::ill_conditioned, "WorldModel::add: the covariance of '" +
+                                                   std::string(name) +
+                                                   "' is not symmetric positive definite");
+    }
+    const auto s = static_cast<std::uint8_t>(source);
+    records_.push_back(FeatureRecord{*n, Feature{f}, source, s, time, 1});
+    return {};
+  }
+
+  /// \brief Fuses a measurement into an existing feature by their covariances (information
+  /// form, see the file comment) and records its source and time.
+  /// \param[in] name        name of an existing feature of the same kind
+  /// \param[in] measurement value and covariance in its own chart
+  /// \param[in] source      where the measurement came from
+  /// \param[in] time        its time stamp [s]
+  /// \return `fused` and the innovation's NIS, or a failure status with the feature unchanged
+  /// \note Real-time: noexcept, no allocation.
+  template <class F>
+  FuseResult fuse(std::string_view name,
+                  const F& measurement,
+                  Source source,
+                  double time) noexcept {
+    FuseResult r;
+    FeatureRecord* rec = find_mutable(name);
+    if (rec == nullptr) {
+      r.status = FuseStatus::not_found;
+      return r;
+    }
+    F* est = std::get_if<F>(&rec->feature);
+    if (est == nullptr) {
+      r.status = FuseStatus::wrong_kind;
+      return r;
+    }
+    if (!std::isfinite(time)) {
+      r.status = FuseStatus::invalid_value;
+      return r;
+    }
+    F candidate = *est;
+    double nis = 0.0;
+    r.status = detail::fuse_feature(candidate, measurement, nis);
+    if (r.status == FuseStatus::fused) {
+      *est = candidate;
+      r.nis = nis;
+      stamp(*rec, source, time);
+    }
+    return r;
+  }
+
+  /// \brief Overwrites an existing feature with a new value (e.g. an operator's correction),
+  /// discarding what was fused before; its provenance is kept and this source added.
+  /// \param[in] name    name of an existing feature of the same kind
+  /// \param[in] feature new value and covariance
+  /// \param[in] source  where it came from
+  /// \param[in] time    its time stamp [s]
+  /// \return `fused` on success, or a failure status with the feature unchanged
+  /// \note Real-time: noexcept, no allocation.
+  template <class F>
+  FuseResult replace(std::string_view name, const F& feature, Source source, double time) noexcept {
+    FuseResult r;
+    FeatureRecord* rec = find_mutable(name);
+    if (rec == nullptr) {
+      r.status = FuseStatus::not_found;
+      return r;
+    }
+    F* est = std::get_if<F>(&rec->feature);
+    if (est == nullptr) {
+      r.status = FuseStatus::wrong_kind;
+      return r;
+    }
+    F f = feature;
+    if (!f.normalise() || !std::isfinite(time)) {
+      r.status = FuseStatus::invalid_value;
+      return r;
+    }
+    if (!detail::covariance_ok(f)) {
+      r.status = FuseStatus::bad_covariance;
+      return r;
+    }
+    *est = f;
+    stamp(*rec, source, time);
+    r.status = FuseStatus::fused;
+    return r;
+  }
+
+  /// \brief The feature of that name and kind, or null.
+  /// \note Real-time: noexcept, no allocation.
+  template <class F>
+  [[nodiscard]] const F* find(std::string_view name) const noexcept {
+    const FeatureRecord* rec = find_record(name);
+    return rec == nullptr ? nullptr : std::get_if<F>(&rec->feature);
+  }
+
+  /// \brief The record (feature and provenance) of that name, or null.
+  /// \note Real-time: noexcept, no allocation.
+  [[nodiscard]] const FeatureRecord* find_record(std::string_view name) const noexcept {
+    for (const FeatureRecord& r : records_) {
+      if (r.name.view() == name) {
+        return &r;
+      }
+    }
+    return nullptr;
+  }
+
+  /// \brief A copy of the feature of that name and kind.
+  /// \return the feature, or an error: `invalid_argument` naming the missing feature and the
+  ///   names held, or naming the kind it has instead
+  template <class F>
+  [[nodiscard]] Expected<F> get(std::string_view name) const {
+    auto rec = record(name);
+    if (!rec) {
+      return rec.error();
+    }
+    const F* f = std::get_if<F>(&rec->feature);
+    if (f == nullptr) {
+      return make_error(Errc::invalid_argument, "WorldModel::get: '" + std::string(name) +
+                                                    "' is a " +
+                                                    std::string(to_string(rec->kind())) +
+                                                    ", not a " + std::string(to_string(F::kind)));
+    }
+    return *f;
+  }
+
+  /// \brief A copy of the record (feature and provenance) of that name.
+  /// \return the record, or `invalid_argument` naming the missing feature and the names held
+  [[nodiscard]] Expected<FeatureRecord> record(std::string_view name) const {
+    const FeatureRecord* rec = find_record(name);
+    if (rec == nullptr) {
+      std::string held;
+      for (const FeatureRecord& r : records_) {
+        held += held.empty() ? "" : ", ";
+        held += r.name.view();
+      }
+      return make_error(Errc::invalid_argument, "WorldModel: no feature named '" +
+                                                    std::string(name) + "' (the model holds " +
+                                                    (held.empty() ? std::string("none") : held) +
+                                                    ")");
+    }
+    return *rec;
+  }
+
+  /// \brief True when a feature of that name exists.
+  [[nodiscard]] bool contains(std::string_view name) const noexcept {
+    return find_record(name) != nullptr;
+  }
+
+  /// \brief Number of features held.
+  [[nodiscard]] std::size_t size() const noexcept { return records_.size(); }
+
+  /// \brief Largest number of features.
+  [[nodiscard]] std::size_t capacity() const noexcept { return capacity_; }
+
+  /// \brief All records, in the order they were added.
+  [[nodiscard]] const std::vector<FeatureRecord>& records() const noexcept { return records_; }
+
+ private:
+  FeatureRecord* find_mutable(std::string_view name) noexcept {
+    for (FeatureRecord& r : records_) {
+      if (r.name.view() == name) {
+        return &r;
+      }
+    }
+    return nullptr;
+  }
+
+  static void stamp(FeatureRecord& rec, Source source, double time) noexcept {
+    rec.source = source;
+    rec.sources = static_cast<std::uint8_t>(rec.sources | static_cast<std::uint8_t>(source));
+    rec.time = time;
+    ++rec.measurements;
+  }
+
+  std::size_t capacity_;
+  std::vector<FeatureRecord> records_;
+};
+
+}  // namespace forcesense
