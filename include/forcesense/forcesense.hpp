@@ -10,3 +10,4 @@
 #include <forcesense/robots.hpp>
 #include <forcesense/sensors.hpp>
 #include <forcesense/signal.hpp>
+#include <forcesense/world.hpp>
