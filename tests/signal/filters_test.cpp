@@ -583,7 +583,8 @@ TEST_CASE("SpikeGuard finds the median of windows of every odd size",
       out = guard.push(static_cast<double>((k * 7) % n + 1));
     }
     CHECK(out.ok());
-    CHECK(out.value == static_cast<double>((n + 1) / 2));
+    const int median = n / 2 + 1;  // n odd
+    CHECK(out.value == static_cast<double>(median));
   };
   check_window(SpikeGuard<double, 1>{}, 1);
   check_window(SpikeGuard<double, 3>{}, 3);
@@ -761,7 +762,7 @@ TEST_CASE("a stale sample fed as push_fault makes the average a fault",
   const SampleStatus expected[] = {SampleStatus::warming_up, SampleStatus::ok, SampleStatus::fault,
                                    SampleStatus::fault, SampleStatus::ok};
   for (int k = 0; k < 5; ++k) {
-    const Wrench w = sample<Wrench>(static_cast<double>(k));
+    const auto w = sample<Wrench>(static_cast<double>(k));
     const Filtered<Wrench> out = g.check(seqs[k], 0.0).ok() ? avg.push(w) : avg.push_fault();
     CHECK(out.status == expected[k]);
   }

@@ -412,7 +412,7 @@ class SpikeGuard {
   }
 
  private:
-  T median() const noexcept {
+  [[nodiscard]] T median() const noexcept {
     using Tr = detail::SampleTraits<T>;
     T m = Tr::zero();
     std::array<double, N> column{};
