@@ -6,6 +6,7 @@
 #include <numbers>
 #include <random>
 #include <string>
+#include <vector>
 
 #include <Eigen/Geometry>
 
@@ -376,4 +377,135 @@ TEST_CASE("the vision frame: x horizontal along the latch line, z Global z, orig
     CHECK_THAT(f->yaw_sd, WithinRel(mc_sd, 0.03));  // 20000 samples: ~0.5% sampling error
     CHECK_THAT(f->covariance(5, 5), WithinRel(f->yaw_sd * f->yaw_sd, 1e-12));
   }
+}
+
+TEST_CASE("the vision frame from 20 noisy cloud points beside the latch",
+          "[world][frames][cabinet]") {
+  // Cabinet demonstration step 1: the operator clicks the latch; 20 equally spaced cloud points
+  // left and right of it (10 each side, 1 cm apart from 2 cm out) are fitted with a line. The
+  // door face is yawed, the latch line is horizontal; the cloud has a synthetic 2 mm of noise
+  // per coordinate. The reported heading sd must cover the heading error like a Gaussian:
+  // within 3 sd in >= 99% of 1000 trials (99.73% expected) and a mean squared z-score within
+  // 15% of 1 (sd of the mean for 1000 trials: 4.5%).
+  std::mt19937 rng(Catch::rngSeed());
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double sd = 2e-3;
+  forcesense::VisionFrameOptions options;
+  options.cloud_point_sd = sd;
+  options.latch_covariance = Matrix3::Identity() * 25e-6;
+  options.vertical_sd = 0.5 * std::numbers::pi / 180.0;
+  SECTION("1000 trials: frame axes, origin and a consistent heading sd") {
+    int inside = 0;
+    double z2 = 0.0;
+    const int trials = 1000;
+    for (int trial = 0; trial < trials; ++trial) {
+      const double yaw = std::numbers::pi / 2.0 + 0.5 * u(rng);
+      const Vector3 x_true(std::cos(yaw), std::sin(yaw), 0.0);
+      const Vector3 latch(0.9 + 0.05 * u(rng), -0.1 + 0.05 * u(rng), 0.75);
+      std::vector<Vector3> cloud;
+      for (int k = -11; k <= 11; ++k) {
+        if (k >= -1 && k <= 1) {
+          continue;  // the latch itself
+        }
+        cloud.push_back(latch + 0.01 * k * x_true + gaussian_vector(rng, sd));
+      }
+      REQUIRE(cloud.size() == 20);
+      auto f = forcesense::vision_frame(latch, cloud, options);
+      REQUIRE(f.has_value());
+      const Matrix3 R = f->T_world_workpiece.linear();
+      check_near(R.col(2), Vector3::UnitZ(), 1e-12);
+      check_near(f->T_world_workpiece.translation(), latch, 0.0);
+      CHECK(R.col(0).dot(x_true) > 0.99);  // first point to last: along +x_true
+      CHECK_THAT(R.col(0).z(), WithinAbs(0.0, 1e-12));
+      CHECK_THAT((R.transpose() * R - Matrix3::Identity()).norm(), WithinAbs(0.0, 1e-12));
+      const double heading_error = std::atan2(x_true.cross(R.col(0)).z(), x_true.dot(R.col(0)));
+      REQUIRE(f->yaw_sd > 0.0);
+      inside += std::abs(heading_error) <= 3.0 * f->yaw_sd ? 1 : 0;
+      z2 += (heading_error / f->yaw_sd) * (heading_error / f->yaw_sd);
+      if (trial == 0) {
+        // The covariance of the frame: latch block, heading about z, vertical_sd about x and y.
+        CHECK((f->covariance.topLeftCorner<3, 3>() - options.latch_covariance).norm() == 0.0);
+        CHECK_THAT(f->covariance(3, 3),
+                   WithinRel(options.vertical_sd * options.vertical_sd, 1e-12));
+        CHECK_THAT(f->covariance(5, 5), WithinRel(f->yaw_sd * f->yaw_sd, 1e-12));
+        // Independent reference for the heading sd: sigma / sqrt(sum of squared spacings).
+        double s2 = 0.0;
+        for (int k = 2; k <= 11; ++k) {
+          s2 += 2.0 * (0.01 * k) * (0.01 * k);
+        }
+        CHECK_THAT(f->yaw_sd, WithinRel(sd / std::sqrt(s2), 0.05));
+      }
+    }
+    INFO(inside << " of 1000 within 3 sd; mean z^2 " << z2 / trials);
+    CHECK(inside >= 990);
+    CHECK_THAT(z2 / trials, WithinRel(1.0, 0.15));
+  }
+
+  SECTION("cloud points above and below the latch (a vertical line) are refused") {
+    std::vector<Vector3> cloud;
+    for (int k = 2; k <= 21; ++k) {
+      cloud.push_back(Vector3(0.9, -0.1, 0.75 + 0.01 * k) + gaussian_vector(rng, sd));
+    }
+    auto f = forcesense::vision_frame(Vector3(0.9, -0.1, 0.75), cloud, options);
+    REQUIRE_FALSE(f.has_value());
+    CHECK(f.code() == Errc::degenerate);
+    check_contains(f.error().message, "nearly vertical");
+  }
+  SECTION("too few or coincident cloud points are refused with the fit's message") {
+    const std::vector<Vector3> one{Vector3(0.9, -0.1, 0.75)};
+    auto f = forcesense::vision_frame(Vector3(0.9, -0.1, 0.75), one, options);
+    REQUIRE_FALSE(f.has_value());
+    check_contains(f.error().message, "vision_frame: ");
+    const std::vector<Vector3> same(20, Vector3(0.9, -0.1, 0.75));
+    f = forcesense::vision_frame(Vector3(0.9, -0.1, 0.75), same, options);
+    REQUIRE_FALSE(f.has_value());
+    CHECK(f.code() == Errc::degenerate);
+  }
+}
+
+TEST_CASE("a plane fitted to many touches fixes z better than three touches", "[world][frames]") {
+  // Same synthetic table as above, 0.2 mm touch noise. Mean normal error over 300 trials: 12
+  // touches over the top (fit_plane) against 3. The fitted edge (fit_line over 6 side touches)
+  // then fixes x, and the corner the origin.
+  std::mt19937 rng(Catch::rngSeed());
+  const double sd = 0.2e-3;
+  double err3 = 0.0;
+  double err12 = 0.0;
+  const int trials = 300;
+  for (int trial = 0; trial < trials; ++trial) {
+    const Isometry3 T_true = random_pose(rng);
+    auto touch = [&](double x, double y, double z) {
+      return Vector3(T_true * Vector3(x, y, z) + gaussian_vector(rng, sd));
+    };
+    const Vector3 z_true = T_true.linear().col(2);
+    FrameBuilder three(T_true);
+    REQUIRE(three.add_plane(touch(0.1, 0.1, 0), touch(0.5, 0.1, 0), touch(0.3, 0.35, 0)).ok());
+    err3 += std::acos(std::min(1.0, three.frame().linear().col(2).dot(z_true)));
+
+    std::vector<Vector3> top;
+    for (int i = 0; i < 4; ++i) {
+      for (int j = 0; j < 3; ++j) {
+        top.push_back(touch(0.1 + 0.133 * i, 0.1 + 0.125 * j, 0.0));
+      }
+    }
+    auto plane = forcesense::fit_plane(top);
+    REQUIRE(plane.has_value());
+    FrameBuilder many(T_true);
+    REQUIRE(many.add_plane(*plane).ok());
+    err12 += std::acos(std::min(1.0, many.frame().linear().col(2).dot(z_true)));
+
+    std::vector<Vector3> side;
+    for (int i = 0; i < 6; ++i) {
+      side.push_back(touch(0.05 + 0.1 * i, 0.0, -0.02));
+    }
+    auto edge = forcesense::fit_line(side);
+    REQUIRE(edge.has_value());
+    REQUIRE(many.add_edge(*edge).ok());
+    REQUIRE(many.add_corner(touch(0.0, 0.1, -0.02)).ok());
+    CHECK(many.fixed().complete());
+    CHECK(rotation_error(many.frame(), T_true) < 5e-3);
+    CHECK(position_error(many.frame(), T_true) < 1.5e-3);
+  }
+  INFO("mean normal error: 3 touches " << err3 / trials << " rad, 12 touches " << err12 / trials);
+  CHECK(err12 < 0.75 * err3);  // observed about 0.6
 }

@@ -341,6 +341,20 @@ class FrameBuilder {
     return set_plane(normal / len, offset / len, where);
   }
 
+  /// \brief Fixes the face plane from a plane fitted to many touches (`fit_plane`); as the
+  /// normal-and-offset overload.
+  /// \param[in] plane the fitted plane, world frame
+  /// \return as `add_plane(normal, offset)`
+  Status add_plane(const PlaneFit& plane) {
+    return add_plane(plane.normal, plane.normal.dot(plane.point));
+  }
+
+  /// \brief Fixes x along an edge from a line fitted to touches (`fit_line`); as
+  /// `add_edge_line`.
+  /// \param[in] line the fitted line, world frame
+  /// \return as `add_edge_line`
+  Status add_edge(const Line3Fit& line) { return add_edge_line(line.point, line.direction); }
+
   /// \brief Fixes x along an edge from two touches, pointing from p1 toward p2.
   ///
   /// The touches are projected onto the plane; x is `p2 − p1` projected and normalised.
