@@ -118,7 +118,7 @@ static_assert(!fs::ForceSensor<InternalWrongType, State>);
 // A dynamic-size measurement.
 struct DynamicMeasurement {
   using Measurement = Eigen::VectorXd;
-  static constexpr int size = 3;
+  [[maybe_unused]] static constexpr int size = 3;  // never reached: the measurement fails first
   using Sample = fs::SensorSample<Measurement>;
   using ContactMap = Eigen::Matrix<double, 3, 3>;
 

@@ -216,8 +216,8 @@ concept TaxelGeometry = requires(const S& s, int i, int body, const Vector3& p_b
 ///
 /// Semantic requirements: see the file comment (superposition, gravity as a force at the CoG,
 /// SI units, NaN on invalid kinematics, real-time rules).
-/// \tparam S     the policy type
-/// \tparam State the chain state type it reads (`ChainState<Chain<Robot>>`)
+/// Parameters: `S` is the policy type, `State` the chain state type it reads
+/// (`ChainState<Chain<Robot>>`); every refinement below takes the same two.
 template <class S, class State>
 concept ForceSensor = detail::ChainStateLike<State> && detail::HasMeasurement<S> &&
     detail::HasSample<S> && detail::HasContactMapType<S> && detail::PredictsInternal<S, State> &&
