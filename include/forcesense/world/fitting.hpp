@@ -430,6 +430,23 @@ Status check_spread(const FitMoments<D>& m, double tolerance, const char* what) 
   return {};
 }
 
+/// Σ w_i |Pᵀ(p_i - centroid)|² computed from the points (not from an eigenvalue, whose absolute
+/// error eps·λ_max would dominate a near-exact fit).
+template <int D, int K>
+double weighted_rss(std::span<const Eigen::Matrix<double, D, 1>> points,
+                    std::span<const double> weights,
+                    const Eigen::Matrix<double, D, 1>& centroid,
+                    const Eigen::Matrix<double, D, K>& P) {
+  double sum = 0.0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const double w = weights.empty() ? 1.0 : weights[i];
+    if (w > 0.0) {
+      sum += w * (P.transpose() * (points[i] - centroid)).squaredNorm();
+    }
+  }
+  return sum;
+}
+
 /// Noise variance: known, or the weighted residual sum over the degrees of freedom.
 inline double fit_variance(double point_sd, double weighted_rss, double dof) {
   return point_sd > 0.0 ? point_sd * point_sd : std::max(0.0, weighted_rss) / dof;
@@ -472,7 +489,11 @@ inline bool algebraic_to_circle(const Eigen::Vector4d& a, Eigen::Vector2d& centr
 /// a = Y⁻¹ b (Chernov's PrattSVD/HyperSVD; Al-Sharadqah and Chernov 2009, section 7).
 inline Eigen::Vector4d constrained_algebraic(const Eigen::MatrixXd& X,
                                              const Eigen::Matrix4d& Ninv) {
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(X, Eigen::ComputeThinV);
+  // Three points give a 3 x 4 matrix; a zero row leaves XᵀX unchanged and gives four singular
+  // values.
+  Eigen::MatrixXd Xp = Eigen::MatrixXd::Zero(std::max<Eigen::Index>(X.rows(), 4), 4);
+  Xp.topRows(X.rows()) = X;
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Xp, Eigen::ComputeThinV);
   const Eigen::Vector4d s = svd.singularValues();
   const Eigen::Matrix4d V = svd.matrixV();
   if (s(3) < 1e-12 * s(0)) {
@@ -506,7 +527,7 @@ inline bool algebraic_circle(const std::vector<Eigen::Vector2d>& u,
     X(i, 2) = p.y();
     X(i, 3) = 1.0;
   }
-  Eigen::Vector4d a;
+  Eigen::Vector4d a = Eigen::Vector4d::Zero();
   switch (method) {
     case CircleMethod::kasa: {
       // A = 1: least squares B x + C y + D = -z.
@@ -681,10 +702,11 @@ inline Expected<Line2Fit> fit_line(std::span<const Eigen::Vector2d> points,
   fit.direction = eig.eigenvectors().col(1).normalized();
   fit.normal = Eigen::Vector2d(-fit.direction.y(), fit.direction.x());
   fit.count = m->count;
-  fit.rms = std::sqrt(l2 / m->weight_sum);
-  fit.r_squared = 1.0 - l2 / (l1 + l2);
+  const double rss = detail::weighted_rss<2, 1>(points, weights, m->centroid, fit.normal);
+  fit.rms = std::sqrt(rss / m->weight_sum);
+  fit.r_squared = 1.0 - rss / m->scatter.trace();
   const double var =
-      detail::fit_variance(options.point_sd, l2, static_cast<double>(m->count) - 2.0);
+      detail::fit_variance(options.point_sd, rss, static_cast<double>(m->count) - 2.0);
   fit.sigma = std::sqrt(var);
   fit.covariance(0, 0) = var / m->weight_sum;
   fit.covariance(1, 1) = var * l1 / ((l1 - l2) * (l1 - l2));
@@ -735,9 +757,9 @@ inline Expected<Line3Fit> fit_line(std::span<const Eigen::Vector3d> points,
   fit.basis.col(0) = eig.eigenvectors().col(1).normalized();
   fit.basis.col(1) = fit.direction.cross(fit.basis.col(0)).normalized();
   fit.count = m->count;
-  const double rss = l(0) + l(1);
+  const double rss = detail::weighted_rss<3, 2>(points, weights, m->centroid, fit.basis);
   fit.rms = std::sqrt(rss / m->weight_sum);
-  fit.r_squared = l(2) / l.sum();
+  fit.r_squared = 1.0 - rss / m->scatter.trace();
   const double var =
       detail::fit_variance(options.point_sd, rss, 2.0 * static_cast<double>(m->count) - 4.0);
   fit.sigma = std::sqrt(var);
@@ -791,10 +813,11 @@ inline Expected<PlaneFit> fit_plane(std::span<const Eigen::Vector3d> points,
   fit.basis.col(1) = eig.eigenvectors().col(1).normalized();
   fit.normal = fit.basis.col(0).cross(fit.basis.col(1)).normalized();
   fit.count = m->count;
-  fit.rms = std::sqrt(l(0) / m->weight_sum);
-  fit.r_squared = 1.0 - l(0) / l.sum();
+  const double rss = detail::weighted_rss<3, 1>(points, weights, m->centroid, fit.normal);
+  fit.rms = std::sqrt(rss / m->weight_sum);
+  fit.r_squared = 1.0 - rss / m->scatter.trace();
   const double var =
-      detail::fit_variance(options.point_sd, l(0), static_cast<double>(m->count) - 3.0);
+      detail::fit_variance(options.point_sd, rss, static_cast<double>(m->count) - 3.0);
   fit.sigma = std::sqrt(var);
   fit.covariance(0, 0) = var / m->weight_sum;
   fit.covariance(1, 1) = var * l(2) / ((l(2) - l(0)) * (l(2) - l(0)));
@@ -856,7 +879,7 @@ inline Expected<CircleFit> fit_circle(std::span<const Eigen::Vector2d> points,
   for (std::size_t i = 0; i < points.size(); ++i) {
     u[i] = (points[i] - m->centroid) / scale;
   }
-  Eigen::Vector2d c;
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
   double r = 0.0;
   const CircleMethod algebraic = method == CircleMethod::geometric ? CircleMethod::hyper : method;
   const bool ok = detail::algebraic_circle(u, algebraic, c, r);
