@@ -13,10 +13,51 @@
 ///     `sigma / sqrt(w_i)` with weights `w_i` (all 1 when no weights are given), where `sigma` is
 ///     `FitOptions::point_sd` when given, else estimated from the residuals as
 ///     `sigma^2 = sum(w_i r_i^2) / (degrees of freedom)`;
-///   - `rms` is the weighted root mean square of the orthogonal residuals, `sqrt(sum(w r^2)/sum
-///   w)`;
+///   - `rms` is the weighted root mean square of the orthogonal residuals,
+///     `sqrt(sum(w r^2) / sum(w))`;
 ///   - covariances are first order (the inverse of the Gauss-Newton information matrix), in the
-///     parameterisation named in each result type.
+///     parameterisation named in each result type. With `sigma` estimated from few residuals the
+///     chi-square regions they imply are slightly optimistic (k·F(k, dof) instead of chi-square).
+///
+/// \par Which circle fit to use when (measured)
+/// Monte-Carlo of tests/world/fitting_montecarlo_test.cpp: the door pulled ajar, arcs of a 0.45 m
+/// radius, 50 points with 0.5 mm noise per coordinate, 2000 trials per arc, seed 20261212. Radius
+/// bias is the mean of r̂ - r; the centre error is |ĉ - c|; the coverage is how often the truth
+/// lies inside the reported 95 % centre ellipse. Prior = `fit_circle_with_prior` with p0 the first
+/// point as measured (sd 0.5 mm) and a direction prior of sd 0.3° whose mean carries noise of that
+/// sd. Pratt and Taubin gave the same figures as Hyper to 0.01 mm (their differences are of order
+/// sigma²/r = 0.6 µm here).
+/// \verbatim
+///   centre error, median / 90th percentile [mm]
+///   arc   Kasa          Hyper          geometric      prior
+///    5°   418 / 441     154 / 1031     154 / 1040     52.9 / 139
+///   10°   205 / 235     39.2 / 101     39.2 / 101     19.0 / 46.9
+///   20°   22.3 / 38.7   10.4 / 24.5    10.3 / 24.5    6.77 / 17.0
+///   40°   2.81 / 6.8    2.68 / 6.3     2.68 / 6.3     2.39 / 5.6
+///   mean radius bias [mm], share of truths inside the reported 95 % centre ellipse
+///   arc   Kasa          Hyper          geometric      prior
+///    5°   -416, 0 %     +674, 85 %     +671, 85 %     +15, 92 %
+///   10°   -204, 0 %     +7.5, 94 %     +7.5, 94 %     +2.1, 95 %
+///   20°   -21.8, 71 %   +0.52, 95 %    +0.52, 95 %    +0.32, 95 %
+///   40°   -1.44, 91 %   -0.02, 93 %    -0.01, 93 %    -0.07, 93 %
+/// \endverbatim
+/// At 5° the free fits' mean radius bias is dominated by their heavy tail (median bias -10 mm);
+/// one free fit in 2000 was refused there (counted as an infinite error). Hence:
+///   - `kasa` only as a baseline or for well-spread points on most of a circle: on short arcs it
+///     shrinks the circle (radius 416 mm too small at 5°, 22 mm at 20°) and its ellipses lie.
+///   - `hyper` is the default algebraic fit: direct (one SVD), no essential bias, and as accurate
+///     as the geometric fit here. `pratt` and `taubin` are kept for comparison.
+///   - `geometric` (the maximum-likelihood fit, ~10 LM iterations from Hyper) when the noise is
+///     large relative to the arc's sagitta or a covariance at the ML estimate is wanted; its
+///     95 % ellipse held 93-95 % of the truths from 10° up.
+///   - Free fits on arcs under ~10° are not usable for a hinge (median centre error 154 mm, 90th
+///     percentile over 1 m at 5°). When a point on the circle and the direction to the centre are
+///     known (the door), use `fit_circle_with_prior`: its median centre error was 0.34 of Hyper's
+///     at 5°, 0.49 at 10°, 0.65 at 20° and 0.89 at 40°. The prior's gain shrinks as the arc grows;
+///     at 20° the linearised (small-noise) limit of that ratio for a 0.3° prior is 0.70, so the
+///     measured 0.65 is partly sampling luck of this seed (other seeds gave 0.67-0.75).
+///   - Always check `side_sigmas` before trusting the hinge side, and treat the fits' ellipses on
+///     arcs under ~10° as optimistic (85 % held at 5° for the free fits, 92 % for the prior fit).
 #pragma once
 
 #include <algorithm>
