@@ -1,6 +1,9 @@
 // dh_transform and the folded fast path of ChainState::update against the plain 4x4 product
 // RotX(alpha) TransX(a) RotZ(theta) TransZ(d) (Craig eq. 3.6), built element by element in
 // tests/support/chain_reference.hpp.
+#include <array>
+#include <cmath>
+#include <numbers>
 #include <random>
 
 #include <forcesense/chain.hpp>
@@ -110,5 +113,30 @@ TEST_CASE("constant D-H angles fold to exact values and general ones match std::
     const double x = u(rng);
     CHECK_THAT(fs::detail::constexpr_sin(x), WithinAbs(std::sin(x), 1e-14));
     CHECK_THAT(fs::detail::constexpr_cos(x), WithinAbs(std::cos(x), 1e-14));
+  }
+}
+
+TEST_CASE("the batched joint sine and cosine match std::sin and std::cos to two ulps",
+          "[chain][dh][detail]") {
+  // fdlibm kernels: within a few ulp; 4.5e-16 absolute is two ulps at magnitude 1.
+  std::mt19937 rng(Catch::rngSeed());
+  const double range = GENERATE(0.1, 3.5, 40.0, 1e5, 1e7);  // 1e7 takes the std:: fallback
+  std::uniform_real_distribution<double> u(-range, range);
+  for (int trial = 0; trial < 2000; ++trial) {
+    std::array<double, 8> x;
+    for (auto& v : x) {
+      v = u(rng);
+    }
+    // Points next to multiples of pi/2, where the reduction cancels most digits.
+    x[0] = std::nearbyint(x[0] / (std::numbers::pi / 2)) * (std::numbers::pi / 2) + 1e-9;
+    x[1] = 0.0;
+    std::array<double, 8> s;
+    std::array<double, 8> c;
+    fs::detail::sincos_array(x, s, c);
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      INFO("x = " << x[i]);
+      CHECK_THAT(s[i], WithinAbs(std::sin(x[i]), 4.5e-16));
+      CHECK_THAT(c[i], WithinAbs(std::cos(x[i]), 4.5e-16));
+    }
   }
 }

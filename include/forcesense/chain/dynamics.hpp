@@ -23,6 +23,7 @@
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/core/status.hpp>
 #include <forcesense/detail/chain/unroll.hpp>
+#include <forcesense/detail/chain/vec.hpp>
 
 namespace forcesense {
 
@@ -51,16 +52,6 @@ inline constexpr bool link_has_inertia =
 template <class Robot, std::size_t K>
 inline constexpr bool link_is_dynamic = link_has_mass<Robot, K> || link_has_inertia<Robot, K>;
 
-/// Inertia tensor of link K about its CoG in its own frame.
-template <class Robot, std::size_t K>
-inline Matrix3 link_inertia() noexcept {
-  constexpr LinkMass m = link_mass<Robot, K>;
-  Matrix3 I;
-  I << m.inertia[0], m.inertia[3], m.inertia[4], m.inertia[3], m.inertia[1], m.inertia[5],
-      m.inertia[4], m.inertia[5], m.inertia[2];
-  return I;
-}
-
 template <class V>
 inline bool fail(V& out) noexcept {
   out.setZero();
@@ -76,7 +67,8 @@ inline bool fail(V& out) noexcept {
 /// beyond joint i (links i..dof and the payload), no Jacobian: revolute
 /// `tau_i = (S_i - M_i o_i) . (z_i x g)`, prismatic `tau_i = -M_i z_i . g`. This is the
 /// derivative of the potential energy `V = -sum m_j g . c_j` with respect to q_i; the thesis'
-/// quasi-static model (section 6.2) is this with `g_base = Robot::gravity`.
+/// quasi-static model (thesis chapter 6; shared/data/thesis/rrc_collision_demo.md) is this with
+/// `g_base = Robot::gravity`.
 /// \param[in]  s       an updated state
 /// \param[in]  g_base  gravitational acceleration in base frame 0 [m/s^2] (e.g. (0, 0, -9.81))
 /// \param[in]  payload point mass on the tool (CoG in the tool frame)
@@ -90,32 +82,35 @@ bool gravity_torques(const ChainState<ChainT>& s,
                      typename ChainT::JointVector& tau) noexcept {
   using Robot = typename ChainT::RobotType;
   constexpr auto n = static_cast<std::size_t>(ChainT::dof);
-  if (!s.valid() || !g_base.allFinite() || !std::isfinite(payload.mass) ||
-      !payload.cog_tool.allFinite()) {
+  if (!s.valid() || !detail::all_finite(g_base.data(), 3) || !std::isfinite(payload.mass) ||
+      !detail::all_finite(payload.cog_tool.data(), 3)) {
     return detail::fail(tau);
   }
   const auto& poses = s.poses();
   const auto& cogs = s.cogs();
+  const detail::V3 g = detail::load3(g_base.data());
   double M = 0.0;
-  Vector3 S = Vector3::Zero();
+  detail::V3 S{0.0, 0.0, 0.0};
   if (payload.mass != 0.0) {
-    const Isometry3& T_tool = poses[n + 2];
+    const double* T_tool = poses[n + 2].data();
     M = payload.mass;
-    S = payload.mass * (T_tool.translation() + T_tool.linear() * payload.cog_tool);
+    S = payload.mass *
+        (detail::col3(T_tool, 3) + detail::rotate(T_tool, detail::load3(payload.cog_tool.data())));
   }
-  detail::static_for_reverse<n>([&](auto i) {
+  double* out = tau.data();
+  detail::static_for_reverse<n>([&](auto i) FORCESENSE_DETAIL_INLINE {
     constexpr std::size_t k = decltype(i)::value;
     if constexpr (detail::link_has_mass<Robot, k>) {
       constexpr double m = detail::link_mass<Robot, k>.mass;
       M += m;
-      S += m * cogs[k + 1];
+      S += m * detail::load3(cogs[k + 1].data());
     }
-    const Isometry3& T = poses[k + 1];
-    const auto z = T.linear().col(2);
+    const double* T = poses[k + 1].data();
+    const detail::V3 z = detail::col3(T, 2);
     if constexpr (Robot::links[k].type == JointType::revolute) {
-      tau[static_cast<Eigen::Index>(k)] = (S - M * T.translation()).dot(z.cross(g_base));
+      out[k] = detail::dot(S - M * detail::col3(T, 3), detail::cross(z, g));
     } else {
-      tau[static_cast<Eigen::Index>(k)] = -M * z.dot(g_base);
+      out[k] = -M * detail::dot(z, g);
     }
   });
   return true;
@@ -126,7 +121,8 @@ bool gravity_torques(const ChainState<ChainT>& s,
 /// \param[in]  s   an updated state
 /// \param[out] tau joint torques (dim dof) [N m or N]; zero on failure
 /// \return false (tau zero) when `s` is invalid
-/// \note Real-time: noexcept, no allocation. Source: thesis section 6.2 (quasi-static model).
+/// \note Real-time: noexcept, no allocation. Source: the thesis' quasi-static
+///       model (chapter 6).
 template <class ChainT>
 bool gravity_torques(const ChainState<ChainT>& s, typename ChainT::JointVector& tau) noexcept {
   return gravity_torques(s, ChainT::gravity_base(), Payload{}, tau);
@@ -141,7 +137,8 @@ bool gravity_torques(const ChainState<ChainT>& s, typename ChainT::JointVector& 
 /// \param[in]  f_base the force, in base frame 0 [N]
 /// \param[out] tau    joint torques (dim dof) [N m or N]; zero on failure
 /// \return false (tau zero) when `s` is invalid or an input is not finite
-/// \note Real-time: noexcept, no allocation. Source: Craig eq. 5.105 (tau = J^T F).
+/// \note Real-time: noexcept, no allocation. Source: Craig ch. 5, Jacobians in the
+///       force domain (tau = J^T F).
 template <class ChainT>
 bool joint_torques_from_force(const ChainState<ChainT>& s,
                               int body,
@@ -152,26 +149,28 @@ bool joint_torques_from_force(const ChainState<ChainT>& s,
   constexpr int dof = ChainT::dof;
   FORCESENSE_ASSERT(body >= 0 && body < ChainT::body_count,
                     "joint_torques_from_force: body index out of range");
-  if (!s.valid() || !p_body.allFinite() || !f_base.allFinite()) {
+  if (!s.valid() || !detail::all_finite(p_body.data(), 3) ||
+      !detail::all_finite(f_base.data(), 3)) {
     return detail::fail(tau);
   }
   const auto& poses = s.poses();
-  const Isometry3& T_b = poses[static_cast<std::size_t>(body)];
-  const Vector3 p = T_b.translation() + T_b.linear() * p_body;
+  const double* T_b = poses[static_cast<std::size_t>(body)].data();
+  const detail::V3 p = detail::col3(T_b, 3) + detail::rotate(T_b, detail::load3(p_body.data()));
+  const detail::V3 f = detail::load3(f_base.data());
   const int moving = body < dof ? body : dof;
-  detail::static_for<static_cast<std::size_t>(dof)>([&](auto i) {
+  double* out = tau.data();
+  detail::static_for<static_cast<std::size_t>(dof)>([&](auto i) FORCESENSE_DETAIL_INLINE {
     constexpr std::size_t k = decltype(i)::value;
-    constexpr auto row = static_cast<Eigen::Index>(k);
     if (static_cast<int>(k) >= moving) {
-      tau[row] = 0.0;
+      out[k] = 0.0;
       return;
     }
-    const Isometry3& T = poses[k + 1];
-    const auto z = T.linear().col(2);
+    const double* T = poses[k + 1].data();
+    const detail::V3 z = detail::col3(T, 2);
     if constexpr (Robot::links[k].type == JointType::revolute) {
-      tau[row] = z.dot((p - T.translation()).cross(f_base));
+      out[k] = detail::dot(z, detail::cross(p - detail::col3(T, 3), f));
     } else {
-      tau[row] = z.dot(f_base);
+      out[k] = detail::dot(z, f);
     }
   });
   return true;
@@ -186,7 +185,7 @@ bool joint_torques_from_force(const ChainState<ChainT>& s,
 /// \param[in]  w_base force [N] and moment about the point [N m], both in base frame 0
 /// \param[out] tau    joint torques (dim dof) [N m or N]; zero on failure
 /// \return false (tau zero) when `s` is invalid or an input is not finite
-/// \note Real-time: noexcept, no allocation. Source: Craig eq. 5.105.
+/// \note Real-time: noexcept, no allocation. Source: Craig ch. 5 (tau = J^T F).
 template <class ChainT>
 bool joint_torques_from_wrench(const ChainState<ChainT>& s,
                                int body,
@@ -197,26 +196,29 @@ bool joint_torques_from_wrench(const ChainState<ChainT>& s,
   constexpr int dof = ChainT::dof;
   FORCESENSE_ASSERT(body >= 0 && body < ChainT::body_count,
                     "joint_torques_from_wrench: body index out of range");
-  if (!s.valid() || !p_body.allFinite() || !w_base.all_finite()) {
+  if (!s.valid() || !detail::all_finite(p_body.data(), 3) ||
+      !detail::all_finite(w_base.force.data(), 3) || !detail::all_finite(w_base.torque.data(), 3)) {
     return detail::fail(tau);
   }
   const auto& poses = s.poses();
-  const Isometry3& T_b = poses[static_cast<std::size_t>(body)];
-  const Vector3 p = T_b.translation() + T_b.linear() * p_body;
+  const double* T_b = poses[static_cast<std::size_t>(body)].data();
+  const detail::V3 p = detail::col3(T_b, 3) + detail::rotate(T_b, detail::load3(p_body.data()));
+  const detail::V3 f = detail::load3(w_base.force.data());
+  const detail::V3 nt = detail::load3(w_base.torque.data());
   const int moving = body < dof ? body : dof;
-  detail::static_for<static_cast<std::size_t>(dof)>([&](auto i) {
+  double* out = tau.data();
+  detail::static_for<static_cast<std::size_t>(dof)>([&](auto i) FORCESENSE_DETAIL_INLINE {
     constexpr std::size_t k = decltype(i)::value;
-    constexpr auto row = static_cast<Eigen::Index>(k);
     if (static_cast<int>(k) >= moving) {
-      tau[row] = 0.0;
+      out[k] = 0.0;
       return;
     }
-    const Isometry3& T = poses[k + 1];
-    const auto z = T.linear().col(2);
+    const double* T = poses[k + 1].data();
+    const detail::V3 z = detail::col3(T, 2);
     if constexpr (Robot::links[k].type == JointType::revolute) {
-      tau[row] = z.dot((p - T.translation()).cross(w_base.force) + w_base.torque);
+      out[k] = detail::dot(z, detail::cross(p - detail::col3(T, 3), f) + nt);
     } else {
-      tau[row] = z.dot(w_base.force);
+      out[k] = detail::dot(z, f);
     }
   });
   return true;
@@ -242,8 +244,9 @@ bool joint_torques_from_wrench(const ChainState<ChainT>& s,
 /// \param[in]  payload point mass on the tool (CoG in the tool frame)
 /// \param[out] tau     joint torques (dim dof) [N m or N]; zero on failure
 /// \return false (tau zero) when `s` is invalid or an input is not finite
-/// \note Real-time: noexcept, no allocation. Source: Craig section 6.5 (eqs. 6.45-6.53), written
-///       in base coordinates (Featherstone, *Rigid Body Dynamics Algorithms*, section 5.3).
+/// \note Real-time: noexcept, no allocation. Source: Craig ch. 6, iterative Newton-Euler
+///       formulation, written in base coordinates (as in Featherstone, *Rigid Body Dynamics
+///       Algorithms*, ch. 5).
 template <class ChainT>
 bool inverse_dynamics(const ChainState<ChainT>& s,
                       const typename ChainT::JointVector& qd,
@@ -253,78 +256,87 @@ bool inverse_dynamics(const ChainState<ChainT>& s,
                       typename ChainT::JointVector& tau) noexcept {
   using Robot = typename ChainT::RobotType;
   constexpr auto n = static_cast<std::size_t>(ChainT::dof);
-  if (!s.valid() || !qd.allFinite() || !qdd.allFinite() || !g_base.allFinite() ||
-      !std::isfinite(payload.mass) || !payload.cog_tool.allFinite()) {
+  if (!s.valid() || !detail::all_finite(qd.data(), n) || !detail::all_finite(qdd.data(), n) ||
+      !detail::all_finite(g_base.data(), 3) || !std::isfinite(payload.mass) ||
+      !detail::all_finite(payload.cog_tool.data(), 3)) {
     return detail::fail(tau);
   }
   const auto& poses = s.poses();
   const auto& cogs = s.cogs();
+  using detail::V3;
 
   // Only entries of links that contribute (link_is_dynamic) are written and read.
-  std::array<Vector3, n> force;   // F_j [N], base frame
-  std::array<Vector3, n> moment;  // N_j + c_j x F_j about the base origin [N m]
-  Vector3 w = Vector3::Zero();
-  Vector3 wd = Vector3::Zero();
-  Vector3 a = -g_base;  // acceleration of the previous origin, gravity folded in
-  Vector3 o_prev = poses[0].translation();
+  std::array<V3, n> force;   // F_j [N], base frame
+  std::array<V3, n> moment;  // N_j + c_j x F_j about the base origin [N m]
+  V3 w{0.0, 0.0, 0.0};
+  V3 wd{0.0, 0.0, 0.0};
+  V3 a = -detail::load3(g_base.data());  // acceleration of the previous origin, gravity folded in
+  V3 o_prev = detail::col3(poses[0].data(), 3);
+  const double* qd_data = qd.data();
+  const double* qdd_data = qdd.data();
 
-  detail::static_for<n>([&](auto i) {
+  detail::static_for<n>([&](auto i) FORCESENSE_DETAIL_INLINE {
     constexpr std::size_t k = decltype(i)::value;
-    constexpr auto j = static_cast<Eigen::Index>(k);
-    const Isometry3& T = poses[k + 1];
-    const auto z = T.linear().col(2);
-    const Vector3 o = T.translation();
-    const Vector3 r = o - o_prev;
-    a += wd.cross(r) + w.cross(w.cross(r));
+    const double* T = poses[k + 1].data();
+    const V3 z = detail::col3(T, 2);
+    const V3 o = detail::col3(T, 3);
+    const V3 r = o - o_prev;
+    a += detail::cross(wd, r) + detail::cross(w, detail::cross(w, r));
     if constexpr (Robot::links[k].type == JointType::revolute) {
-      const Vector3 wz = qd[j] * z;
-      wd += qdd[j] * z + w.cross(wz);
+      const V3 wz = qd_data[k] * z;
+      wd += qdd_data[k] * z + detail::cross(w, wz);
       w += wz;
     } else {
-      a += 2.0 * w.cross(qd[j] * z) + qdd[j] * z;
+      a += 2.0 * detail::cross(w, qd_data[k] * z) + qdd_data[k] * z;
     }
     o_prev = o;
     if constexpr (detail::link_is_dynamic<Robot, k>) {
       constexpr double m = detail::link_mass<Robot, k>.mass;
-      const Vector3& c = cogs[k + 1];
-      const Vector3 rc = c - o;
-      const Vector3 F = m * (a + wd.cross(rc) + w.cross(w.cross(rc)));
-      Vector3 h = c.cross(F);
+      const V3 c = detail::load3(cogs[k + 1].data());
+      const V3 rc = c - o;
+      const V3 F = m * (a + detail::cross(wd, rc) + detail::cross(w, detail::cross(w, rc)));
+      V3 h = detail::cross(c, F);
       if constexpr (detail::link_has_inertia<Robot, k>) {
-        const Matrix3 I = detail::link_inertia<Robot, k>();
-        const auto R = T.linear();
-        const Vector3 w_l = R.transpose() * w;
-        const Vector3 wd_l = R.transpose() * wd;
-        h += R * (I * wd_l + w_l.cross(I * w_l));
+        constexpr LinkMass lm = detail::link_mass<Robot, k>;
+        const V3 w_l = detail::rotate_transpose(T, w);
+        const V3 wd_l = detail::rotate_transpose(T, wd);
+        const V3 Iw{lm.inertia[0] * w_l.x + lm.inertia[3] * w_l.y + lm.inertia[4] * w_l.z,
+                    lm.inertia[3] * w_l.x + lm.inertia[1] * w_l.y + lm.inertia[5] * w_l.z,
+                    lm.inertia[4] * w_l.x + lm.inertia[5] * w_l.y + lm.inertia[2] * w_l.z};
+        const V3 Iwd{lm.inertia[0] * wd_l.x + lm.inertia[3] * wd_l.y + lm.inertia[4] * wd_l.z,
+                     lm.inertia[3] * wd_l.x + lm.inertia[1] * wd_l.y + lm.inertia[5] * wd_l.z,
+                     lm.inertia[4] * wd_l.x + lm.inertia[5] * wd_l.y + lm.inertia[2] * wd_l.z};
+        h += detail::rotate(T, Iwd + detail::cross(w_l, Iw));
       }
       force[k] = F;
       moment[k] = h;
     }
   });
 
-  Vector3 f = Vector3::Zero();
-  Vector3 h = Vector3::Zero();
+  V3 f{0.0, 0.0, 0.0};
+  V3 h{0.0, 0.0, 0.0};
   if (payload.mass != 0.0) {
     // a, w, wd now belong to the last link, which carries the flange, tool and payload.
-    const Isometry3& T_tool = poses[n + 2];
-    const Vector3 c = T_tool.translation() + T_tool.linear() * payload.cog_tool;
-    const Vector3 rc = c - o_prev;
-    f = payload.mass * (a + wd.cross(rc) + w.cross(w.cross(rc)));
-    h = c.cross(f);
+    const double* T_tool = poses[n + 2].data();
+    const V3 c =
+        detail::col3(T_tool, 3) + detail::rotate(T_tool, detail::load3(payload.cog_tool.data()));
+    const V3 rc = c - o_prev;
+    f = payload.mass * (a + detail::cross(wd, rc) + detail::cross(w, detail::cross(w, rc)));
+    h = detail::cross(c, f);
   }
-  detail::static_for_reverse<n>([&](auto i) {
+  double* out = tau.data();
+  detail::static_for_reverse<n>([&](auto i) FORCESENSE_DETAIL_INLINE {
     constexpr std::size_t k = decltype(i)::value;
-    constexpr auto j = static_cast<Eigen::Index>(k);
     if constexpr (detail::link_is_dynamic<Robot, k>) {
       f += force[k];
       h += moment[k];
     }
-    const Isometry3& T = poses[k + 1];
-    const auto z = T.linear().col(2);
+    const double* T = poses[k + 1].data();
+    const V3 z = detail::col3(T, 2);
     if constexpr (Robot::links[k].type == JointType::revolute) {
-      tau[j] = z.dot(h - T.translation().cross(f));
+      out[k] = detail::dot(z, h - detail::cross(detail::col3(T, 3), f));
     } else {
-      tau[j] = z.dot(f);
+      out[k] = detail::dot(z, f);
     }
   });
   return true;

@@ -12,6 +12,7 @@
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/core/status.hpp>
 #include <forcesense/detail/chain/unroll.hpp>
+#include <forcesense/detail/chain/vec.hpp>
 
 namespace forcesense {
 
@@ -25,7 +26,7 @@ enum class Frame {
 /// \param[in] s    an updated state
 /// \param[in] body body index 0 .. dof + 2 (see chain.hpp)
 /// \return T_base_body; the identity when `s` is invalid
-/// \note Real-time: noexcept, no allocation. Source: Craig eq. 3.6 chained (eq. 3.64).
+/// \note Real-time: noexcept, no allocation. Source: Craig eq. 3.6, chained.
 template <class ChainT>
 [[nodiscard]] const Isometry3& forward_kinematics(const ChainState<ChainT>& s, int body) noexcept {
   return s.T_base_body(body);
@@ -73,7 +74,7 @@ template <class ChainT>
 /// \brief Geometric Jacobian of the point `p_body` fixed on body `body`.
 ///
 /// Column i (joint i, axis z_i through origin o_i, both in base frame 0):
-/// revolute `[z_i x (p - o_i); z_i]`, prismatic `[z_i; 0]` (Craig eq. 5.64 ff.). Columns of joints
+/// revolute `[z_i x (p - o_i); z_i]`, prismatic `[z_i; 0]` (Craig ch. 5). Columns of joints
 /// that do not move the body (i > body) are zero; for the base (body 0) J is zero. Rows 0-2 give
 /// the velocity of the point [m/s per rad/s or m/s], rows 3-5 the body's angular velocity.
 /// With `Frame::world` both row blocks are rotated into the world frame by the mount's rotation.
@@ -93,35 +94,43 @@ bool jacobian(const ChainState<ChainT>& s,
   using Robot = typename ChainT::RobotType;
   constexpr int dof = ChainT::dof;
   FORCESENSE_ASSERT(body >= 0 && body < ChainT::body_count, "jacobian: body index out of range");
-  if (!s.valid() || !p_body.allFinite()) {
+  if (!s.valid() || !detail::all_finite(p_body.data(), 3)) {
     J.setZero();
     return false;
   }
   const auto& poses = s.poses();
-  const Isometry3& T_b = poses[static_cast<std::size_t>(body)];
-  const Vector3 p = T_b.translation() + T_b.linear() * p_body;
+  const double* T_b = poses[static_cast<std::size_t>(body)].data();
+  const detail::V3 p = detail::col3(T_b, 3) + detail::rotate(T_b, detail::load3(p_body.data()));
   const int moving = body < dof ? body : dof;
-  detail::static_for<static_cast<std::size_t>(dof)>([&](auto i) {
+  double* out = J.data();  // column-major 6 x dof: column k at out[6k .. 6k+5]
+  detail::static_for<static_cast<std::size_t>(dof)>([&](auto i) FORCESENSE_DETAIL_INLINE {
     constexpr std::size_t k = decltype(i)::value;
-    constexpr auto col = static_cast<Eigen::Index>(k);
+    double* col = out + 6 * k;
     if (static_cast<int>(k) >= moving) {
-      J.col(col).setZero();
+      for (int r = 0; r < 6; ++r) {
+        col[r] = 0.0;
+      }
       return;
     }
-    const Isometry3& T = poses[k + 1];
-    const auto z = T.linear().col(2);
+    const double* T = poses[k + 1].data();
+    const detail::V3 z = detail::col3(T, 2);
     if constexpr (Robot::links[k].type == JointType::revolute) {
-      J.template block<3, 1>(0, col) = z.cross(p - T.translation());
-      J.template block<3, 1>(3, col) = z;
+      detail::store3(detail::cross(z, p - detail::col3(T, 3)), col);
+      detail::store3(z, col + 3);
     } else {
-      J.template block<3, 1>(0, col) = z;
-      J.template block<3, 1>(3, col).setZero();
+      detail::store3(z, col);
+      col[3] = 0.0;
+      col[4] = 0.0;
+      col[5] = 0.0;
     }
   });
   if (frame == Frame::world) {
-    const Matrix3 R = s.chain().T_world_base.linear();
-    J.template topRows<3>() = (R * J.template topRows<3>()).eval();
-    J.template bottomRows<3>() = (R * J.template bottomRows<3>()).eval();
+    const double* W = s.chain().T_world_base.data();
+    for (int k = 0; k < dof; ++k) {
+      double* col = out + 6 * k;
+      detail::store3(detail::rotate(W, detail::load3(col)), col);
+      detail::store3(detail::rotate(W, detail::load3(col + 3)), col + 3);
+    }
   }
   return true;
 }

@@ -13,7 +13,9 @@
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/core/status.hpp>
 #include <forcesense/detail/chain/compose.hpp>
+#include <forcesense/detail/chain/sincos.hpp>
 #include <forcesense/detail/chain/unroll.hpp>
+#include <forcesense/detail/chain/vec.hpp>
 
 namespace forcesense {
 
@@ -43,55 +45,75 @@ class ChainState {
 
   /// \brief A state for `chain` (its mount and tool are copied), invalid until `update()`.
   /// \param[in] chain the chain whose mount and tool transforms this state uses
-  explicit ChainState(const ChainT& chain = ChainT{}) noexcept : chain_(chain) { invalidate(); }
+  explicit ChainState(const ChainT& chain = ChainT{}) noexcept : chain_(chain) {
+    tool_is_identity_ = chain_.T_flange_tool.matrix() == Eigen::Matrix4d::Identity();
+    invalidate();
+  }
 
-  /// \brief Computes every frame and CoG for joint vector `q`: each joint's sine and cosine once,
-  /// then one folded D-H step per link (Craig eq. 3.6), the flange, the tool and the CoGs.
+  /// \brief Computes every frame and CoG for joint vector `q`: each joint's sine and cosine once
+  /// (all joints together, fdlibm polynomials, within 2.3e-16 of std::sin/std::cos), then one
+  /// folded D-H step per link (Craig eq. 3.6), the flange, the tool and the CoGs.
   /// \param[in] q joint values (dim dof) [rad for revolute, m for prismatic joints]
   /// \return true when `q` is finite; false when it holds NaN or Inf, in which case the state is
   ///         set to the documented fail-safe (`valid()` false, identity poses, zero outputs).
   /// \note Real-time: noexcept, no allocation.
   bool update(const JointVector& q) noexcept {
-    if (!q.allFinite()) {
+    if (!detail::all_finite(q.data(), static_cast<std::size_t>(dof))) {
       invalidate();
       return false;
     }
-    q_ = q;
+    for (Eigen::Index i = 0; i < dof; ++i) {
+      q_.data()[i] = q.data()[i];
+    }
     constexpr DhLink base_row = detail::base_row<RobotType>();
     // Frame preceding joint 1: the base itself, or the fixed `Robot::base` row beyond it.
     if constexpr (detail::is_identity_row(base_row)) {
       compose_links(T_base_body_[0]);
     } else {
       Isometry3 T_base_pre = Isometry3::Identity();
-      detail::compose_dh<detail::BaseRow<RobotType>, true>(T_base_body_[0], 0.0, T_base_pre);
+      detail::compose_dh<detail::BaseRow<RobotType>, true>(T_base_body_[0], 0.0, 1.0, 0.0,
+                                                           T_base_pre);
       compose_links(T_base_pre);
     }
     constexpr auto n = static_cast<std::size_t>(dof);
     if constexpr (detail::is_identity_row(RobotType::flange)) {
-      T_base_body_[n + 1] = T_base_body_[n];
+      copy_pose(T_base_body_[n], T_base_body_[n + 1]);
     } else {
-      detail::compose_dh<detail::FlangeRow<RobotType>, true>(T_base_body_[n], 0.0,
+      detail::compose_dh<detail::FlangeRow<RobotType>, true>(T_base_body_[n], 0.0, 1.0, 0.0,
                                                              T_base_body_[n + 1]);
     }
-    detail::compose_rigid(T_base_body_[n + 1], chain_.T_flange_tool, T_base_body_[n + 2]);
-    detail::static_for<n>([&](auto i) {
+    if (tool_is_identity_) {
+      copy_pose(T_base_body_[n + 1], T_base_body_[n + 2]);
+    } else {
+      detail::compose_rigid(T_base_body_[n + 1], chain_.T_flange_tool, T_base_body_[n + 2]);
+    }
+    detail::static_for<n>([&](auto i) FORCESENSE_DETAIL_INLINE {
       constexpr std::size_t k = decltype(i)::value;
       constexpr LinkMass m = RobotType::masses[k];
       const Isometry3& T = T_base_body_[k + 1];
       if constexpr (m.cog[0] == 0.0 && m.cog[1] == 0.0 && m.cog[2] == 0.0) {
-        cog_base_[k + 1] = T.translation();
+        const double* M = T.data();
+        double* out = cog_base_[k + 1].data();
+        out[0] = M[12];
+        out[1] = M[13];
+        out[2] = M[14];
       } else {
-        Vector3 c = T.translation();
+        // Whole 4-element columns (SSE2 pairs); the fourth entry is dropped.
+        const double* M = T.data();
+        detail::V4 c = detail::load4(M + 12);
         if constexpr (m.cog[0] != 0.0) {
-          c += m.cog[0] * T.linear().col(0);
+          c = c + m.cog[0] * detail::load4(M);
         }
         if constexpr (m.cog[1] != 0.0) {
-          c += m.cog[1] * T.linear().col(1);
+          c = c + m.cog[1] * detail::load4(M + 4);
         }
         if constexpr (m.cog[2] != 0.0) {
-          c += m.cog[2] * T.linear().col(2);
+          c = c + m.cog[2] * detail::load4(M + 8);
         }
-        cog_base_[k + 1] = c;
+        double* out = cog_base_[k + 1].data();
+        out[0] = c.v[0];
+        out[1] = c.v[1];
+        out[2] = c.v[2];
       }
     });
     valid_ = true;
@@ -109,6 +131,7 @@ class ChainState {
   /// \note Real-time: noexcept, no allocation.
   void set_tool(const Isometry3& T_flange_tool) noexcept {
     chain_.T_flange_tool = T_flange_tool;
+    tool_is_identity_ = chain_.T_flange_tool.matrix() == Eigen::Matrix4d::Identity();
     if (valid_) {
       constexpr auto n = static_cast<std::size_t>(dof);
       detail::compose_rigid(T_base_body_[n + 1], chain_.T_flange_tool, T_base_body_[n + 2]);
@@ -181,11 +204,39 @@ class ChainState {
   }
 
  private:
+  FORCESENSE_DETAIL_INLINE static void copy_pose(const Isometry3& from, Isometry3& to) noexcept {
+    const double* f = from.data();
+    double* t = to.data();
+    for (int i = 0; i < 16; ++i) {
+      t[i] = f[i];
+    }
+  }
+
   void compose_links(const Isometry3& T_base_pre) noexcept {
-    detail::static_for<static_cast<std::size_t>(dof)>([&](auto i) {
+    constexpr auto n = static_cast<std::size_t>(dof);
+    // Every joint's sine and cosine at once (prismatic slots unused), then one folded step each.
+    constexpr std::size_t m = detail::padded_size<n>;
+    std::array<double, m> theta{};
+    detail::static_for<n>([&](auto i) FORCESENSE_DETAIL_INLINE {
+      constexpr std::size_t k = decltype(i)::value;
+      constexpr DhLink link = RobotType::links[k];
+      if constexpr (link.type == JointType::revolute) {
+        if constexpr (detail::classify_angle(link.theta_offset) == detail::AngleKind::zero) {
+          theta[k] = q_.data()[k];
+        } else {
+          theta[k] = q_.data()[k] + link.theta_offset;
+        }
+      } else {
+        theta[k] = 0.0;
+      }
+    });
+    std::array<double, m> s;
+    std::array<double, m> c;
+    detail::sincos_array(theta, s, c);
+    detail::static_for<n>([&](auto i) FORCESENSE_DETAIL_INLINE {
       constexpr std::size_t k = decltype(i)::value;
       const Isometry3& prev = k == 0 ? T_base_pre : T_base_body_[k];
-      detail::compose_dh<detail::LinkRow<RobotType, k>>(prev, q_[static_cast<Eigen::Index>(k)],
+      detail::compose_dh<detail::LinkRow<RobotType, k>>(prev, q_.data()[k], c[k], s[k],
                                                         T_base_body_[k + 1]);
     });
   }
@@ -205,6 +256,7 @@ class ChainState {
   JointVector q_;
   std::array<Isometry3, static_cast<std::size_t>(body_count)> T_base_body_;
   std::array<Vector3, static_cast<std::size_t>(dof + 1)> cog_base_;
+  bool tool_is_identity_ = true;
   bool valid_ = false;
 };
 

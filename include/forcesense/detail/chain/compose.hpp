@@ -18,6 +18,7 @@
 #include <forcesense/chain/dh.hpp>
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/detail/chain/unroll.hpp>
+#include <forcesense/detail/chain/vec.hpp>
 
 namespace forcesense::detail {
 
@@ -43,104 +44,109 @@ constexpr bool is_identity_row(const DhLink& l) {
          classify_angle(l.theta_offset) == AngleKind::zero && l.a_prev == 0.0 && l.d == 0.0;
 }
 
-/// out = prev * T(row, q). `Row::value` is the constexpr D-H row; `q` is the joint value. With
-/// `Fixed` the row is evaluated at q = 0 entirely at compile time (flange and base rows) and `q`
-/// is ignored. `out` may not alias `prev`.
+/// out = prev * T(row, q). `Row::value` is the constexpr D-H row; `q` is the joint value, and for a
+/// moving revolute row `c`, `s` are cos and sin of `q + theta_offset` (computed for all joints at
+/// once by the caller). With `Fixed` the row is evaluated at q = 0 entirely at compile time
+/// (flange and base rows) and `q`, `c`, `s` are ignored. `out` may not alias `prev`.
+///
+/// Works on whole columns of the 4x4 storage (two SSE2 packets each): rotation columns end in 0
+/// and the translation column in 1, and every step below keeps that bottom row exact (`prev`
+/// must have the bottom row 0 0 0 1).
 template <class Row, bool Fixed = false>
-inline void compose_dh(const Isometry3& prev, double q, Isometry3& out) noexcept {
+FORCESENSE_DETAIL_INLINE inline void compose_dh(
+    const Isometry3& prev, double q, double c, double s, Isometry3& out) noexcept {
   constexpr DhLink link = Row::value;
   constexpr AngleKind alpha_kind = classify_angle(link.alpha_prev);
   constexpr bool revolute = link.type == JointType::revolute;
   constexpr bool moving_theta = revolute && !Fixed;
   constexpr bool moving_d = !revolute && !Fixed;
-  static_cast<void>(q);  // unused on fixed rows
+  static_cast<void>(q);  // unused on fixed and revolute rows
+  static_cast<void>(c);  // unused on fixed and prismatic rows
+  static_cast<void>(s);
 
-  const auto r0 = prev.linear().col(0);
-  const auto r1 = prev.linear().col(1);
-  const auto r2 = prev.linear().col(2);
+  const double* P = prev.data();
+  double* O = out.data();
+  const V4 r0 = load4(P);
 
-  Vector3 u1;
-  Vector3 u2;
+  V4 u1;
+  V4 u2;
   if constexpr (alpha_kind == AngleKind::zero) {
-    u1 = r1;
-    u2 = r2;
+    u1 = load4(P + 4);
+    u2 = load4(P + 8);
   } else if constexpr (alpha_kind == AngleKind::plus_half_pi) {
-    u1 = r2;
-    u2 = -r1;
+    u1 = load4(P + 8);
+    u2 = -load4(P + 4);
   } else if constexpr (alpha_kind == AngleKind::minus_half_pi) {
-    u1 = -r2;
-    u2 = r1;
+    u1 = -load4(P + 8);
+    u2 = load4(P + 4);
   } else if constexpr (alpha_kind == AngleKind::pi) {
-    u1 = -r1;
-    u2 = -r2;
+    u1 = -load4(P + 4);
+    u2 = -load4(P + 8);
   } else {
     constexpr double ca = constexpr_cos(link.alpha_prev);
     constexpr double sa = constexpr_sin(link.alpha_prev);
-    u1 = ca * r1 + sa * r2;
-    u2 = ca * r2 - sa * r1;
+    u1 = ca * load4(P + 4) + sa * load4(P + 8);
+    u2 = ca * load4(P + 8) - sa * load4(P + 4);
   }
 
-  // Translation first: it reads r0 and z_i = u2 only, so `out` may be written afterwards.
-  Vector3 p = prev.translation();
+  V4 p = load4(P + 12);
   if constexpr (link.a_prev != 0.0) {
-    p += link.a_prev * r0;
+    p = p + link.a_prev * r0;
   }
   if constexpr (moving_d) {
-    p += (q + link.d) * u2;
+    p = p + (q + link.d) * u2;
   } else if constexpr (link.d != 0.0) {
-    p += link.d * u2;
+    p = p + link.d * u2;
   }
 
   if constexpr (moving_theta) {
-    double c;
-    double s;
-    if constexpr (classify_angle(link.theta_offset) == AngleKind::zero) {
-      c = std::cos(q);
-      s = std::sin(q);
-    } else {
-      const double theta = q + link.theta_offset;
-      c = std::cos(theta);
-      s = std::sin(theta);
-    }
-    const Vector3 x = c * r0 + s * u1;
-    const Vector3 y = c * u1 - s * r0;
-    out.linear().col(0) = x;
-    out.linear().col(1) = y;
+    store4(c * r0 + s * u1, O);
+    store4(c * u1 - s * r0, O + 4);
   } else {
     constexpr AngleKind theta_kind = classify_angle(link.theta_offset);
     if constexpr (theta_kind == AngleKind::zero) {
-      out.linear().col(0) = r0;
-      out.linear().col(1) = u1;
+      store4(r0, O);
+      store4(u1, O + 4);
     } else if constexpr (theta_kind == AngleKind::plus_half_pi) {
-      const Vector3 x = u1;
-      out.linear().col(1) = -r0;
-      out.linear().col(0) = x;
+      store4(u1, O);
+      store4(-r0, O + 4);
     } else if constexpr (theta_kind == AngleKind::minus_half_pi) {
-      const Vector3 x = -u1;
-      out.linear().col(1) = r0;
-      out.linear().col(0) = x;
+      store4(-u1, O);
+      store4(r0, O + 4);
     } else if constexpr (theta_kind == AngleKind::pi) {
-      const Vector3 x = -r0;
-      out.linear().col(1) = -u1;
-      out.linear().col(0) = x;
+      store4(-r0, O);
+      store4(-u1, O + 4);
     } else {
-      constexpr double c = constexpr_cos(link.theta_offset);
-      constexpr double s = constexpr_sin(link.theta_offset);
-      const Vector3 x = c * r0 + s * u1;
-      const Vector3 y = c * u1 - s * r0;
-      out.linear().col(0) = x;
-      out.linear().col(1) = y;
+      constexpr double ct = constexpr_cos(link.theta_offset);
+      constexpr double st = constexpr_sin(link.theta_offset);
+      store4(ct * r0 + st * u1, O);
+      store4(ct * u1 - st * r0, O + 4);
     }
   }
-  out.linear().col(2) = u2;
-  out.translation() = p;
+  store4(u2, O + 8);
+  store4(p, O + 12);
 }
 
-/// out = a * b for rigid transforms, written as rotation and translation pieces.
-inline void compose_rigid(const Isometry3& a, const Isometry3& b, Isometry3& out) noexcept {
-  const Vector3 p = a.translation() + a.linear() * b.translation();
-  out.linear() = a.linear() * b.linear();
-  out.translation() = p;
+/// out = a * b for rigid transforms, written as rotation and translation pieces (bottom row of
+/// `out` set to 0 0 0 1).
+FORCESENSE_DETAIL_INLINE inline void compose_rigid(const Isometry3& a,
+                                                   const Isometry3& b,
+                                                   Isometry3& out) noexcept {
+  const double* A = a.data();
+  const double* B = b.data();
+  double* O = out.data();
+  V4 col[4];
+  for (int j = 0; j < 4; ++j) {
+    col[j] = B[4 * j] * load4(A) + B[4 * j + 1] * load4(A + 4) + B[4 * j + 2] * load4(A + 8);
+  }
+  col[3] = col[3] + load4(A + 12);
+  for (int j = 0; j < 4; ++j) {
+    store4(col[j], O + 4 * j);
+  }
+  O[3] = 0.0;
+  O[7] = 0.0;
+  O[11] = 0.0;
+  O[15] = 1.0;
 }
 
 }  // namespace forcesense::detail

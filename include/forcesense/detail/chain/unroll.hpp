@@ -13,12 +13,20 @@
     "forcesense must not be built with -ffast-math: it removes the NaN/Inf checks the fail-safe rules rely on"
 #endif
 
+/// Forces inlining of the per-link steps: GCC's early inliner otherwise leaves the unrolled
+/// lambdas as calls in larger callers, which costs a factor of two on a 7-joint update.
+#if defined(__GNUC__) || defined(__clang__)
+#define FORCESENSE_DETAIL_INLINE __attribute__((always_inline))
+#else
+#define FORCESENSE_DETAIL_INLINE
+#endif
+
 namespace forcesense::detail {
 
 /// Calls `f(std::integral_constant<std::size_t, I>{})` for I = 0 .. N-1, in order.
 template <std::size_t N, class F>
-constexpr void static_for(F&& f) {
-  [&]<std::size_t... I>(std::index_sequence<I...>) {
+FORCESENSE_DETAIL_INLINE constexpr void static_for(F&& f) {
+  [&]<std::size_t... I>(std::index_sequence<I...>) FORCESENSE_DETAIL_INLINE {
     (f(std::integral_constant<std::size_t, I>{}), ...);
   }
   (std::make_index_sequence<N>{});
@@ -26,8 +34,8 @@ constexpr void static_for(F&& f) {
 
 /// Calls `f(std::integral_constant<std::size_t, I>{})` for I = N-1 .. 0, in order.
 template <std::size_t N, class F>
-constexpr void static_for_reverse(F&& f) {
-  [&]<std::size_t... I>(std::index_sequence<I...>) {
+FORCESENSE_DETAIL_INLINE constexpr void static_for_reverse(F&& f) {
+  [&]<std::size_t... I>(std::index_sequence<I...>) FORCESENSE_DETAIL_INLINE {
     (f(std::integral_constant<std::size_t, N - 1 - I>{}), ...);
   }
   (std::make_index_sequence<N>{});
