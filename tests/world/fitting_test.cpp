@@ -860,7 +860,7 @@ TEST_CASE("the prior circle fit finds the side and covers the truth on short noi
   CHECK(rate <= 0.99);
 }
 
-TEST_CASE("a strong direction prior holds the angle; a straight path is refused",
+TEST_CASE("a strong direction prior holds the angle and a straight path is refused",
           "[world][fitting][prior][degenerate]") {
   std::mt19937 rng(Catch::rngSeed());
   auto pts = arc_points(Vector2d(0.45, 0.0), 0.45, std::numbers::pi, -0.1, 20);

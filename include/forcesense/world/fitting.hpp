@@ -2,10 +2,10 @@
 /// \brief Geometric fits for world-model augmentation: lines, planes, circles (free and with a
 /// prior, for a door's hinge) and polynomial curves with order escalation.
 ///
-/// Setup-time code (thesis sections 5.5 and 6.2.2.5; future work 7.2.2.3): every function may
-/// allocate and returns `Expected<...>`; none throws. Degenerate input (too few points, coincident,
-/// collinear, non-finite values, negative weights) gives an error whose message names the measure
-/// that failed and its threshold; no fit ever returns NaN.
+/// Setup-time code (issue 5; thesis sections 5.5, 6.2.2.2, 6.2.2.5, future work 7.2.2.3): every
+/// function may allocate and returns `Expected<...>`; none throws. Degenerate input (too few
+/// points, coincident, collinear, non-finite values, negative weights) gives an error whose message
+/// names the measure that failed and its threshold; no fit ever returns NaN.
 ///
 /// Conventions shared by every fit:
 ///   - coordinates in metres, in whatever frame the caller uses (the result is in the same frame);
@@ -256,7 +256,8 @@ enum class HingeSide {
   right,  ///< centre clockwise of `CirclePrior::facing`
 };
 
-/// \brief Prior knowledge for a circle through a known point: the door case (thesis 6.2.2.5).
+/// \brief Prior knowledge for a circle through a known point: the door case (cabinet
+/// demonstration, step 4: pull the door ajar, fit a circle; shared/data/thesis/cabinet_demo.md).
 ///
 /// The hand first held the latch at `point`; touching the door face gave the face's direction
 /// in the plane, on which the hinge (the centre) lies, known to `direction_sd`. The side is not
@@ -1126,7 +1127,7 @@ inline int prior_lm(std::span<const Eigen::Vector2d> points,
 /// \brief Maximum a posteriori circle through a known point with a Gaussian prior on the
 /// direction from that point to the centre: the door's hinge from a few degrees of opening.
 ///
-/// Model (thesis 6.2.2.5, step 4 of the cabinet demonstration): the latch was first held at
+/// Model (cabinet demonstration, step 4, where the hand pulls the door ajar): the latch was held at
 /// p0 = `prior.point` + δ; the centre is c = p0 + u(φ)/κ with u(φ) = (cos φ, sin φ) and signed
 /// curvature κ (κ > 0: centre along +u, κ < 0: along -u; κ = 0 is a straight path, so nearly
 /// straight data are handled smoothly). Unknowns (κ, φ) and, when `prior.point_sd > 0`, δ.
@@ -1138,6 +1139,22 @@ inline int prior_lm(std::span<const Eigen::Vector2d> points,
 /// σ_p is `options.point_sd` when given, else estimated from the data residuals with n - 2
 /// degrees of freedom and the fit repeated (up to 5 times, until σ_p changes by < 1 %).
 /// Do not repeat p0's measurement among `points` (it would count twice).
+///
+/// \code
+/// // Hand positions while pulling the door ajar, in the Global x-y plane [m]; the first is where
+/// // the hand took the latch. The door face (touched in step 2) runs along face_x.
+/// forcesense::CirclePrior prior;
+/// prior.point = path.front();
+/// prior.point_sd = 0.5e-3;                                // as the other hand positions
+/// prior.direction = face_x;                               // the hinge lies on the face line
+/// prior.direction_sd = forcesense::units::from_deg(0.3);  // how well the face is known
+/// prior.facing = -face_normal;                            // from the robot into the door
+/// const auto hinge = forcesense::fit_circle_with_prior(
+///     std::span<const Eigen::Vector2d>(path).subspan(1), prior);
+/// if (hinge && hinge->side_sigmas > 3.0) {
+///   // hinge->circle.centre, .radius, .covariance; hinge->side is left or right
+/// }
+/// \endcode
 ///
 /// `side` is `left` when the centre lies counter-clockwise of `prior.facing` (cross product > 0,
 /// seen from +z of the fitting plane); `side_sigmas` = |κ|/sd(κ) says how sure that is (the
