@@ -6,15 +6,17 @@
 /// carries a covariance over a minimal local parameterisation (a "chart") around its current
 /// value. The charts, the covariance sizes and the units:
 ///
-/// | feature         | value                                 | DOF | chart: value ⊞ δ |
-/// |-----------------|---------------------------------------|-----|--------------------------------------------------|
-/// | `PointFeature`  | position p [m]                        | 3   | p + δ | | `PlaneFeature`  |
-/// unit normal n, offset d: n · x = d [m]| 3   | n' = N(n + B(n) δ₀₁), d' = d + δ₂ | |
-/// `LineFeature`   | point p [m], unit direction u         | 4   | u' = N(u + B(u) δ₀₁), p' = p +
-/// B(u) δ₂₃           | | `CircleFeature` | centre c [m], radius r [m], unit axis a| 6  | c + δ₀₁₂,
-/// r + δ₃, a' = N(a + B(a) δ₄₅)            | | `FrameFeature`  | T_world_frame | 6   | p + δ₀₁₂, R'
-/// = Exp(δ₃₄₅) R (world-axis rotation) | | `CurveFeature`  | coefficients c₀..c_k of y = Σ c_i xⁱ
-/// | k+1 | c + δ                                            |
+/// - `PointFeature`: position p [m]; 3 DOF; p' = p + δ.
+/// - `PlaneFeature`: unit normal n and offset d of n · x = d [m]; 3 DOF;
+///   n' = N(n + B(n) δ₀₁), d' = d + δ₂.
+/// - `LineFeature`: a point p [m] and unit direction u; 4 DOF;
+///   u' = N(u + B(u) δ₀₁), p' = p + B(u) δ₂₃.
+/// - `CircleFeature`: centre c [m], radius r [m], unit axis a; 6 DOF;
+///   c' = c + δ₀₁₂, r' = r + δ₃, a' = N(a + B(a) δ₄₅).
+/// - `FrameFeature`: `T_world_frame` (p, R); 6 DOF; p' = p + δ₀₁₂, R' = Exp(δ₃₄₅) R (rotation
+///   vector in world axes).
+/// - `CurveFeature`: coefficients c₀..c_k of y = Σ cᵢ tⁱ, t = (x − x_offset) / x_scale; k + 1 DOF;
+///   c' = c + δ.
 ///
 /// N(v) = v / |v|, and `B(n) = tangent_basis(n)` is a fixed orthonormal basis of the plane
 /// perpendicular to n. So a plane's covariance is 3x3 over (two normal tilts [rad], offset [m]),
@@ -28,13 +30,14 @@
 /// Fusion (the information filter's measurement update, Thrun, Burgard and Fox, Probabilistic
 /// Robotics, 2005, section 3.5, done in a local chart as in Solà, Deray and Atchuthan, "A micro
 /// Lie theory for state estimation in robotics", 2018): the measurement is expressed in the
-/// estimate's chart, z = x_est ⊟ x_meas, with its covariance carried over by the chart Jacobian J,
-/// R = J Σ_meas Jᵀ. The informations add, `Y = Σ_est⁻¹ + R⁻¹`, `y = R⁻¹ z` (the estimate sits at
-/// the chart's origin), the step is `δ = Y⁻¹ y`, the new value `x_est ⊞ δ`, and the new covariance
-/// `Y⁻¹` re-expressed in the new value's chart. For points and curves this is exact; for the others
-/// it is one Gauss-Newton step, accurate while the two inputs differ by a few degrees (measurements
-/// more than 60 degrees apart in direction are refused as `incompatible`). Chart Jacobians are
-/// central differences over fixed-size matrices (no allocation).
+/// estimate's chart, z = x_meas ⊟ x_est (so x_est ⊞ z = x_meas), with its covariance carried over
+/// by the chart Jacobian J, R = J Σ_meas Jᵀ. The informations add, `Y = Σ_est⁻¹ + R⁻¹`, `y = R⁻¹ z`
+/// (the estimate sits at the chart's origin), the step is `δ = Y⁻¹ y`, the new value `x_est ⊞ δ`,
+/// and the new covariance `Y⁻¹` re-expressed in the new value's chart. For points and curves this
+/// is exact; for the others it is one Gauss-Newton step, accurate while the two inputs differ by a
+/// few degrees (measurements more than 60 degrees apart in direction are refused as
+/// `incompatible`). Chart Jacobians are central differences over fixed-size matrices (no
+/// allocation).
 ///
 /// Set-up (constructing the model, `add`) may allocate and returns `Status`. `fuse` and
 /// `replace` on an existing feature are per-cycle: noexcept, no allocation, result code.
@@ -56,6 +59,8 @@
 
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/core/status.hpp>
+#include <forcesense/world/fitting.hpp>
+#include <forcesense/world/frames.hpp>
 
 namespace forcesense {
 
@@ -369,42 +374,49 @@ struct FrameFeature {
   }
 };
 
-/// \brief A polynomial curve `y = Σ c_i xⁱ`, i = 0..order, in coordinates the caller names
-/// (e.g. x and y of a workpiece frame, from a polynomial fit). Covariance over the coefficients.
-/// Curves fuse only with curves of the same order.
+/// \brief A polynomial curve `y = Σ cᵢ tⁱ`, i = 0..order, with the scaled variable
+/// `t = (x − x_offset) / x_scale` (as `PolynomialFit`, for conditioning), in coordinates the caller
+/// names (e.g. x and y of a workpiece frame). Covariance over the coefficients. Curves fuse only
+/// with curves of the same order, offset and scale (`curve_feature` re-expresses a fit in a
+/// chosen scaling).
 struct CurveFeature {
   static constexpr FeatureKind kind = FeatureKind::curve;  ///< feature kind
-  static constexpr int max_coefficients = 8;               ///< order ≤ 7
+  static constexpr int max_coefficients = 10;              ///< order ≤ 9
   /// Coefficients c₀..c_order; fixed storage, never allocates.
   using Coefficients = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, max_coefficients, 1>;
   /// Covariance of the coefficients; fixed storage, never allocates.
   using Covariance =
       Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, max_coefficients, max_coefficients>;
 
-  Coefficients coefficients = Coefficients::Zero(1);   ///< c₀..c_order [units of y / xⁱ]
-  Covariance covariance = Covariance::Identity(1, 1);  ///< of the coefficients
+  Coefficients coefficients = Coefficients::Zero(1);   ///< c₀..c_order [unit of y]
+  Covariance covariance = Covariance::Identity(1, 1);  ///< of the coefficients [(unit of y)²]
+  double x_offset = 0.0;                               ///< [unit of x]
+  double x_scale = 1.0;                                ///< [unit of x], > 0
 
   /// \brief Polynomial order (number of coefficients − 1).
   [[nodiscard]] int order() const noexcept { return static_cast<int>(coefficients.size()) - 1; }
 
-  /// \brief y at x, by Horner's rule.
+  /// \brief y at x, by Horner's rule in t.
   [[nodiscard]] double operator()(double x) const noexcept {
+    const double t = (x - x_offset) / x_scale;
     double y = 0.0;
     for (Eigen::Index i = coefficients.size() - 1; i >= 0; --i) {
-      y = y * x + coefficients(i);
+      y = y * t + coefficients(i);
     }
     return y;
   }
 
-  /// \brief True when both have the same order.
+  /// \brief True when both have the same order, offset and scale.
   [[nodiscard]] bool compatible(const CurveFeature& o) const noexcept {
-    return o.coefficients.size() == coefficients.size();
+    return o.coefficients.size() == coefficients.size() && o.x_offset == x_offset &&
+           o.x_scale == x_scale;
   }
 
-  /// \brief False when not finite, empty, or the covariance's size does not match.
+  /// \brief False when not finite, empty, `x_scale` ≤ 0, or the covariance's size does not match.
   bool normalise() noexcept {
     return coefficients.size() >= 1 && coefficients.allFinite() &&
-           covariance.rows() == coefficients.size() && covariance.cols() == coefficients.size();
+           covariance.rows() == coefficients.size() && covariance.cols() == coefficients.size() &&
+           std::isfinite(x_offset) && std::isfinite(x_scale) && x_scale > 0.0;
   }
 };
 
@@ -853,5 +865,161 @@ class WorldModel {
   std::size_t capacity_;
   std::vector<FeatureRecord> records_;
 };
+
+/// \brief A plane fit (`fit_plane`) as a `PlaneFeature`.
+///
+/// The fit's covariance over (offset along the normal at its centroid, tilts toward its basis)
+/// is carried into this chart: tilts t map to `B(n)ᵀ basis t`, and `d = n · point` moves by
+/// `δoffset + pointᵀ basis t` (first order).
+/// \param[in] fit the plane, world frame
+/// \return the feature; `WorldModel::add` / `fuse` check it
+/// \note Real-time: noexcept, no allocation.
+inline PlaneFeature plane_feature(const PlaneFit& fit) noexcept {
+  PlaneFeature f;
+  f.normal = fit.normal;
+  f.offset = fit.normal.dot(fit.point);
+  Matrix3 J = Matrix3::Zero();
+  J.block<2, 2>(0, 1) = tangent_basis(fit.normal).transpose() * fit.basis;
+  J(2, 0) = 1.0;
+  J.block<1, 2>(2, 1) = fit.point.transpose() * fit.basis;
+  f.covariance = J * fit.covariance * J.transpose();
+  return f;
+}
+
+/// \brief A 3-D line fit (`fit_line`) as a `LineFeature` through the fit's centroid.
+///
+/// The fit's offsets and tilts along its basis are rotated into `tangent_basis(direction)`.
+/// \param[in] fit the line, world frame
+/// \return the feature; `WorldModel::add` / `fuse` check it
+/// \note Real-time: noexcept, no allocation.
+inline LineFeature line_feature(const Line3Fit& fit) noexcept {
+  LineFeature f;
+  f.point = fit.point;
+  f.direction = fit.direction;
+  const Eigen::Matrix2d R2 = tangent_basis(fit.direction).transpose() * fit.basis;
+  Eigen::Matrix4d J = Eigen::Matrix4d::Zero();
+  J.block<2, 2>(0, 2) = R2;
+  J.block<2, 2>(2, 0) = R2;
+  f.covariance = J * fit.covariance * J.transpose();
+  return f;
+}
+
+/// \brief The door's arc as a `CircleFeature`: a circle fitted to the hand's Global x, y while
+/// pulling the door ajar (cabinet demonstration step 4), with the hinge assumed parallel to
+/// gravity (axis = Global z).
+/// \param[in] fit       circle in the world x-y plane (centre x, y and radius) [m]
+/// \param[in] height    world z of the circle's plane (the hand's height) [m]
+/// \param[in] height_sd standard deviation of `height` [m], > 0 for use in a `WorldModel`
+/// \param[in] axis_sd   standard deviation of each tilt of the hinge from vertical [rad], > 0
+/// \return the feature; the (centre x, centre y, radius) block of the covariance is the fit's
+/// \note Real-time: noexcept, no allocation.
+inline CircleFeature circle_feature(const CircleFit& fit,
+                                    double height,
+                                    double height_sd,
+                                    double axis_sd) noexcept {
+  CircleFeature f;
+  f.centre = Vector3(fit.centre.x(), fit.centre.y(), height);
+  f.radius = fit.radius;
+  f.axis = Vector3::UnitZ();
+  f.covariance.setZero();
+  constexpr std::array<int, 3> rows{0, 1, 3};
+  for (std::size_t i = 0; i < 3; ++i) {
+    for (std::size_t j = 0; j < 3; ++j) {
+      f.covariance(rows[i], rows[j]) =
+          fit.covariance(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
+    }
+  }
+  f.covariance(2, 2) = height_sd * height_sd;
+  f.covariance(4, 4) = f.covariance(5, 5) = axis_sd * axis_sd;
+  return f;
+}
+
+/// \brief The hinge axis of a circle: the line through its centre along its axis.
+///
+/// The line's tilts are the circle's axis tilts (same basis); its offsets are the centre's
+/// displacement across the axis, `B(a)ᵀ δc`.
+/// \param[in] circle the circle (e.g. the door's arc)
+/// \return the line, reference point at the centre
+/// \note Real-time: noexcept, no allocation.
+inline LineFeature hinge_axis(const CircleFeature& circle) noexcept {
+  LineFeature f;
+  f.point = circle.centre;
+  f.direction = circle.axis;
+  Eigen::Matrix<double, 4, 6> J = Eigen::Matrix<double, 4, 6>::Zero();
+  J.block<2, 2>(0, 4) = Eigen::Matrix2d::Identity();
+  J.block<2, 3>(2, 0) = tangent_basis(circle.axis).transpose();
+  f.covariance = J * circle.covariance * J.transpose();
+  return f;
+}
+
+/// \brief The cabinet's vision frame (`vision_frame`) as a `FrameFeature` (same chart).
+/// \param[in] frame the vision frame and its covariance
+/// \return the feature; set `VisionFrameOptions::latch_covariance` and `vertical_sd` so that
+///   its covariance is positive definite before adding it to a `WorldModel`
+/// \note Real-time: noexcept, no allocation.
+inline FrameFeature frame_feature(const VisionFrame& frame) noexcept {
+  FrameFeature f;
+  f.T_world_frame = frame.T_world_workpiece;
+  f.covariance = frame.covariance;
+  return f;
+}
+
+/// \brief A polynomial fit (`fit_polynomial...`) as a `CurveFeature` re-expressed in the scaled
+/// variable `t' = (x − x_offset) / x_scale`, so that curves fitted to different data share one
+/// scaling and can be fused.
+///
+/// With `t = α t' + β`, α = x_scale / fit.x_scale, β = (x_offset − fit.x_offset) / fit.x_scale,
+/// the coefficients map by `c'_j = Σ_k C(k, j) α^j β^(k−j) c_k` and the covariance by the same
+/// matrix M: `Σ' = M Σ Mᵀ`.
+/// \param[in] fit      the fit
+/// \param[in] x_offset offset of the new scaled variable [unit of x]
+/// \param[in] x_scale  scale of the new scaled variable [unit of x], > 0
+/// \return the curve, or an error: `out_of_range` when the order exceeds 9; `invalid_argument`
+///   for a covariance of the wrong size or `x_scale` ≤ 0; `not_finite`
+inline Expected<CurveFeature> curve_feature(const PolynomialFit& fit,
+                                            double x_offset,
+                                            double x_scale) {
+  const Eigen::Index p = fit.coefficients.size();
+  if (p < 1 || p > CurveFeature::max_coefficients) {
+    return make_error(Errc::out_of_range, "curve_feature: order " + std::to_string(p - 1) +
+                                              " is outside 0 to " +
+                                              std::to_string(CurveFeature::max_coefficients - 1));
+  }
+  if (fit.covariance.rows() != p || fit.covariance.cols() != p) {
+    return make_error(Errc::invalid_argument,
+                      "curve_feature: the fit's covariance does not match its coefficients");
+  }
+  if (!fit.coefficients.allFinite() || !fit.covariance.allFinite() || !std::isfinite(x_offset) ||
+      !std::isfinite(x_scale) || !std::isfinite(fit.x_offset) || !std::isfinite(fit.x_scale)) {
+    return make_error(Errc::not_finite, "curve_feature: the fit or the scaling holds NaN or Inf");
+  }
+  if (!(x_scale > 0.0) || !(fit.x_scale > 0.0)) {
+    return make_error(Errc::invalid_argument, "curve_feature: x_scale must be > 0");
+  }
+  const double alpha = x_scale / fit.x_scale;
+  const double beta = (x_offset - fit.x_offset) / fit.x_scale;
+  CurveFeature::Covariance M = CurveFeature::Covariance::Zero(p, p);
+  for (Eigen::Index k = 0; k < p; ++k) {
+    double binom = 1.0;  // C(k, j)
+    for (Eigen::Index j = 0; j <= k; ++j) {
+      M(j, k) = binom * std::pow(alpha, static_cast<double>(j)) *
+                std::pow(beta, static_cast<double>(k - j));
+      binom = binom * static_cast<double>(k - j) / static_cast<double>(j + 1);
+    }
+  }
+  CurveFeature f;
+  f.coefficients = M * fit.coefficients;
+  f.covariance = M * fit.covariance * M.transpose();
+  f.x_offset = x_offset;
+  f.x_scale = x_scale;
+  return f;
+}
+
+/// \brief A polynomial fit as a `CurveFeature` in the fit's own scaling.
+/// \param[in] fit the fit
+/// \return the curve, or the errors of the rescaling overload
+inline Expected<CurveFeature> curve_feature(const PolynomialFit& fit) {
+  return curve_feature(fit, fit.x_offset, fit.x_scale);
+}
 
 }  // namespace forcesense
