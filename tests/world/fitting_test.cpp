@@ -39,7 +39,6 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // Chi-square quantiles (Abramowitz and Stegun table 26.8): P(chi2_k <= q) = 0.95.
-constexpr double kChi2_95_1 = 3.841;
 constexpr double kChi2_95_2 = 5.991;
 constexpr double kChi2_95_3 = 7.815;
 constexpr double kChi2_95_4 = 9.488;
