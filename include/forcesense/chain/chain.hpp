@@ -16,12 +16,16 @@
 /// Additions to the agreed chain API of issue 3 (CHAIN_API.md), none of which changes an agreed
 /// name or meaning:
 /// - `Chain::body_count`, `Chain::joint_type()`, `Chain::gravity_world()`;
-/// - `ChainState::set_tool()` and `ChainState::set_mount()` (change the chain held by a state);
+/// - `ChainState::set_tool()` and `ChainState::set_mount()` (change the chain held by a state),
+///   `ChainState::poses()` and `cogs()` (all poses and CoGs as arrays), `ChainState::ChainType`,
+///   `RobotType` and `body_count`;
 /// - the dynamics functions and `jacobian` return `bool` (true when the state and inputs were
 ///   valid) instead of `void`; callers that ignore it compile unchanged;
 /// - `gravity_torques(state, tau)` overload (the robot's documented gravity, no payload) and
 ///   `point_position(state, body, p, Frame)` overload for world coordinates;
-/// - `Robot::base` (optional, fixed base -> predecessor of joint 1) is supported as agreed.
+/// - `Robot::base` (optional, fixed base -> predecessor of joint 1) is supported as agreed;
+/// - the `ChainState` copies the chain (mount and tool) at construction instead of referring to
+///   it, so a state never dangles; change them through `set_tool()` / `set_mount()`.
 ///
 /// \code
 /// using Arm = forcesense::Chain<forcesense::robots::RrcK1207i>;
