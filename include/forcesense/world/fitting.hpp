@@ -882,8 +882,8 @@ inline Expected<PlaneFit> fit_plane(std::span<const Eigen::Vector3d> points,
 /// \return the circle, or an error: `not_finite` (index given), `invalid_argument` (bad options),
 ///   `too_few_samples`, `degenerate` (coincident: RMS spread vs `coincident_tolerance`; collinear:
 ///   s_2/s_1 of the centred points vs `collinear_ratio`; effectively straight: radius / RMS spread
-///   vs `max_radius_ratio`), `not_converged` (LM hit `max_iterations`), `ill_conditioned` (JᵀJ
-///   singular).
+///   vs `max_radius_ratio`), `not_converged` (LM hit `max_iterations`), `ill_conditioned` (the
+///   residual Jacobian's smallest/largest singular value <= 1e-10).
 inline Expected<CircleFit> fit_circle(std::span<const Eigen::Vector2d> points,
                                       CircleMethod method = CircleMethod::geometric,
                                       const CircleFitOptions& options = {}) {
@@ -1166,7 +1166,8 @@ inline int prior_lm(std::span<const Eigen::Vector2d> points,
 /// \return the fit, or an error: `not_finite`, `invalid_argument` (direction or facing zero,
 ///   `direction_sd` <= 0, `prior.point_sd` < 0, bad options), `too_few_samples`, `degenerate`
 ///   (every point within `coincident_tolerance` of p0; or the path is effectively straight:
-///   radius / RMS distance of the points from p0 above `max_radius_ratio`), `not_converged`.
+///   radius / RMS distance of the points from p0 above `max_radius_ratio`), `not_converged`,
+///   `ill_conditioned` (the posterior Jacobian's smallest/largest singular value <= 1e-10).
 inline Expected<PriorCircleFit> fit_circle_with_prior(std::span<const Eigen::Vector2d> points,
                                                       const CirclePrior& prior,
                                                       const CircleFitOptions& options = {}) {
