@@ -485,7 +485,7 @@ TEST_CASE("curve fusion is consistent and refuses another order", "[world][model
   stats.check();
 }
 
-TEST_CASE("features are queried by name; a missing name or kind is a clear error",
+TEST_CASE("features are queried by name and a missing name or kind is a clear error",
           "[world][model][query]") {
   WorldModel model(3);
   PlaneFeature face;
@@ -549,7 +549,7 @@ TEST_CASE("features are queried by name; a missing name or kind is a clear error
   }
 }
 
-TEST_CASE("provenance and time are recorded; a failed fusion changes nothing",
+TEST_CASE("provenance and time are recorded and a failed fusion changes nothing",
           "[world][model][provenance]") {
   WorldModel model;
   PlaneFeature vision;
