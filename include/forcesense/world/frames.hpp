@@ -154,13 +154,14 @@ struct VisionFrame {
   Matrix6 covariance = Matrix6::Zero();
 };
 
-/// \brief The cabinet's Workpiece frame from vision (cabinet demonstration step 1; thesis
-/// section 6.2.2.2): origin at the clicked latch point, z = Global z (`options.up`), x along the
-/// fitted line made horizontal (the line's direction with its `up` component removed), y = z × x.
+/// \brief The cabinet's Workpiece frame from vision (cabinet demonstration step 1, thesis
+/// section 6.2.2, figures in shared/data/thesis/cabinet_demo.md): origin at the clicked latch
+/// point, z = Global z (`options.up`), x along the fitted line made horizontal (the line's
+/// direction with its `up` component removed), y = z × x.
 ///
 /// A fitted line has no sign; x is chosen to point along `x_hint` (e.g. from the first cloud
-/// point to the last); when the hint is horizontal-perpendicular to the line, the line's sign
-/// is kept.
+/// point to the last); when the hint is perpendicular to the horizontal line direction, the
+/// line's own sign is kept.
 /// \param[in] latch_point    clicked latch point, world frame [m]
 /// \param[in] line_direction direction of the line fitted beside the latch, world frame [-]
 /// \param[in] x_hint         a direction x should point along, world frame [-]

@@ -169,6 +169,7 @@ struct PointFeature {
   Covariance covariance = Covariance::Identity();  ///< of the position [m²]
 
   /// \brief The value moved by δ in this feature's chart (covariance kept).
+  /// \param[in] d chart coordinates δ (see the file comment)
   [[nodiscard]] PointFeature retract(const Tangent& d) const noexcept {
     PointFeature f = *this;
     f.position += d;
@@ -176,12 +177,16 @@ struct PointFeature {
   }
 
   /// \brief Chart coordinates of `o` around this value: `retract(local(o))` is `o`.
+  /// \param[in] o another value of the same kind
   [[nodiscard]] Tangent local(const PointFeature& o) const noexcept {
     return o.position - position;
   }
 
   /// \brief True when `o` can be expressed in this feature's chart.
-  [[nodiscard]] bool compatible(const PointFeature& /*o*/) const noexcept { return true; }
+  /// \param[in] o the measurement to fuse
+  [[nodiscard]] bool compatible([[maybe_unused]] const PointFeature& o) const noexcept {
+    return true;
+  }
 
   /// \brief Normalises the value in place; false when it is not finite.
   bool normalise() noexcept { return position.allFinite(); }
@@ -200,6 +205,7 @@ struct PlaneFeature {
   Covariance covariance = Covariance::Identity();  ///< over (tilt₁, tilt₂ [rad], d [m])
 
   /// \brief The value moved by δ in this feature's chart (covariance kept).
+  /// \param[in] d chart coordinates δ (see the file comment)
   [[nodiscard]] PlaneFeature retract(const Tangent& d) const noexcept {
     PlaneFeature f = *this;
     f.normal = detail::direction_retract(normal, d.head<2>());
@@ -208,6 +214,7 @@ struct PlaneFeature {
   }
 
   /// \brief Chart coordinates of `o` around this value (flipped to agree with this normal).
+  /// \param[in] o another value of the same kind
   [[nodiscard]] Tangent local(const PlaneFeature& o) const noexcept {
     const double s = normal.dot(o.normal) < 0.0 ? -1.0 : 1.0;
     Tangent t;
@@ -216,6 +223,7 @@ struct PlaneFeature {
   }
 
   /// \brief True when the normals are within 60 degrees (either sign).
+  /// \param[in] o the measurement to fuse
   [[nodiscard]] bool compatible(const PlaneFeature& o) const noexcept {
     return std::abs(normal.dot(o.normal)) >= detail::min_direction_alignment;
   }
@@ -245,6 +253,7 @@ struct LineFeature {
   Covariance covariance = Covariance::Identity();  ///< over (tilt₁, tilt₂ [rad], b₁, b₂ [m])
 
   /// \brief The value moved by δ in this feature's chart (covariance kept).
+  /// \param[in] d chart coordinates δ (see the file comment)
   [[nodiscard]] LineFeature retract(const Tangent& d) const noexcept {
     LineFeature f = *this;
     f.direction = detail::direction_retract(direction, d.head<2>());
@@ -254,6 +263,7 @@ struct LineFeature {
 
   /// \brief Chart coordinates of `o` around this value: its direction's tilts and where it
   /// crosses the plane through `point` perpendicular to `direction`.
+  /// \param[in] o another value of the same kind
   [[nodiscard]] Tangent local(const LineFeature& o) const noexcept {
     const Vector3 u = normal_sign(o) * o.direction;
     const Vector3 q = o.point + u * (direction.dot(point - o.point) / direction.dot(u));
@@ -263,6 +273,7 @@ struct LineFeature {
   }
 
   /// \brief True when the directions are within 60 degrees (either sign).
+  /// \param[in] o the measurement to fuse
   [[nodiscard]] bool compatible(const LineFeature& o) const noexcept {
     return std::abs(direction.dot(o.direction)) >= detail::min_direction_alignment;
   }
@@ -298,6 +309,7 @@ struct CircleFeature {
   Covariance covariance = Covariance::Identity();  ///< over (c [m], r [m], tilt₁, tilt₂ [rad])
 
   /// \brief The value moved by δ in this feature's chart (covariance kept).
+  /// \param[in] d chart coordinates δ (see the file comment)
   [[nodiscard]] CircleFeature retract(const Tangent& d) const noexcept {
     CircleFeature f = *this;
     f.centre += d.head<3>();
@@ -307,6 +319,7 @@ struct CircleFeature {
   }
 
   /// \brief Chart coordinates of `o` around this value (axis flipped to agree).
+  /// \param[in] o another value of the same kind
   [[nodiscard]] Tangent local(const CircleFeature& o) const noexcept {
     const double s = axis.dot(o.axis) < 0.0 ? -1.0 : 1.0;
     Tangent t;
@@ -315,6 +328,7 @@ struct CircleFeature {
   }
 
   /// \brief True when the axes are within 60 degrees (either sign).
+  /// \param[in] o the measurement to fuse
   [[nodiscard]] bool compatible(const CircleFeature& o) const noexcept {
     return std::abs(axis.dot(o.axis)) >= detail::min_direction_alignment;
   }
@@ -343,6 +357,7 @@ struct FrameFeature {
   Covariance covariance = Covariance::Identity();   ///< over (p [m], φ [rad]), world axes
 
   /// \brief The value moved by δ in this feature's chart (covariance kept).
+  /// \param[in] d chart coordinates δ (see the file comment)
   [[nodiscard]] FrameFeature retract(const Tangent& d) const noexcept {
     FrameFeature f = *this;
     f.T_world_frame.translation() += d.head<3>();
@@ -351,6 +366,7 @@ struct FrameFeature {
   }
 
   /// \brief Chart coordinates of `o` around this value.
+  /// \param[in] o another value of the same kind
   [[nodiscard]] Tangent local(const FrameFeature& o) const noexcept {
     Tangent t;
     t << o.T_world_frame.translation() - T_world_frame.translation(),
@@ -359,7 +375,10 @@ struct FrameFeature {
   }
 
   /// \brief Always true: any two rotations have a chart difference (angles below 180 degrees).
-  [[nodiscard]] bool compatible(const FrameFeature& /*o*/) const noexcept { return true; }
+  /// \param[in] o the measurement to fuse
+  [[nodiscard]] bool compatible([[maybe_unused]] const FrameFeature& o) const noexcept {
+    return true;
+  }
 
   /// \brief Re-orthonormalises the rotation; false when not finite or far from a rotation
   /// (`|RᵀR − I| > 1e-6` or det < 0).
@@ -407,6 +426,7 @@ struct CurveFeature {
   }
 
   /// \brief True when both have the same order, offset and scale.
+  /// \param[in] o the measurement to fuse
   [[nodiscard]] bool compatible(const CurveFeature& o) const noexcept {
     return o.coefficients.size() == coefficients.size() && o.x_offset == x_offset &&
            o.x_scale == x_scale;
@@ -446,7 +466,9 @@ class FeatureName {
     size_ = static_cast<std::uint8_t>(N - 1);
   }
 
-  /// \brief From any string; an error when it is empty or longer than `max_length`.
+  /// \brief From any string.
+  /// \param[in] s the name
+  /// \return the name, or `invalid_argument` when it is empty or longer than `max_length`
   static Expected<FeatureName> make(std::string_view s) {
     if (s.empty() || s.size() > max_length) {
       return make_error(Errc::invalid_argument, "feature name '" + std::string(s) + "' has " +
@@ -776,6 +798,10 @@ class WorldModel {
   }
 
   /// \brief The feature of that name and kind, or null.
+  /// \param[in] name the feature's name
+  /// \return a pointer into the model (valid while the model lives and is not moved), or null when
+  /// there
+  ///   is no feature of that name or it has another kind
   /// \note Real-time: noexcept, no allocation.
   template <class F>
   [[nodiscard]] const F* find(std::string_view name) const noexcept {
@@ -784,6 +810,8 @@ class WorldModel {
   }
 
   /// \brief The record (feature and provenance) of that name, or null.
+  /// \param[in] name the feature's name
+  /// \return a pointer into the model (valid while the model lives and is not moved), or null
   /// \note Real-time: noexcept, no allocation.
   [[nodiscard]] const FeatureRecord* find_record(std::string_view name) const noexcept {
     for (const FeatureRecord& r : records_) {
@@ -795,6 +823,7 @@ class WorldModel {
   }
 
   /// \brief A copy of the feature of that name and kind.
+  /// \param[in] name the feature's name
   /// \return the feature, or an error: `invalid_argument` naming the missing feature and the
   ///   names held, or naming the kind it has instead
   template <class F>
@@ -814,6 +843,7 @@ class WorldModel {
   }
 
   /// \brief A copy of the record (feature and provenance) of that name.
+  /// \param[in] name the feature's name
   /// \return the record, or `invalid_argument` naming the missing feature and the names held
   [[nodiscard]] Expected<FeatureRecord> record(std::string_view name) const {
     const FeatureRecord* rec = find_record(name);
@@ -832,6 +862,8 @@ class WorldModel {
   }
 
   /// \brief True when a feature of that name exists.
+  /// \param[in] name the feature's name
+  /// \note Real-time: noexcept, no allocation.
   [[nodiscard]] bool contains(std::string_view name) const noexcept {
     return find_record(name) != nullptr;
   }
