@@ -39,6 +39,17 @@ foreach(area IN LISTS children)
   endif()
 endforeach()
 
+# The one copy of the fits that the world and sensors tests link to (support/compiled_fits.hpp).
+# Not in the real-time binary: its Eigen is compiled with EIGEN_RUNTIME_NO_MALLOC, this one not.
+add_library(forcesense_test_fits STATIC support/compiled_fits.cpp)
+forcesense_configure_target(forcesense_test_fits)
+target_include_directories(forcesense_test_fits PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+foreach(area IN ITEMS world sensors)
+  if(TARGET forcesense_${area}_tests)
+    target_link_libraries(forcesense_${area}_tests PRIVATE forcesense_test_fits)
+  endif()
+endforeach()
+
 # Real-time rules: counts every heap allocation (malloc family and operator new) across cycles of
 # every per-cycle API, with Eigen's own malloc guard on as well.
 forcesense_add_test_area(realtime support/alloc_counter.cpp)

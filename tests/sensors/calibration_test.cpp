@@ -15,6 +15,7 @@
 #include <forcesense/sensors/calibration.hpp>
 
 #include "support/catch.hpp"
+#include "support/compiled_fits.hpp"
 
 namespace {
 

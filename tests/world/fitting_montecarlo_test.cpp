@@ -22,6 +22,7 @@
 #include <forcesense/world/fitting.hpp>
 
 #include "support/catch.hpp"
+#include "support/compiled_fits.hpp"
 
 using Eigen::Vector2d;
 using forcesense::CircleFit;

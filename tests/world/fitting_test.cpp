@@ -19,6 +19,7 @@
 #include <forcesense/world/fitting.hpp>
 
 #include "support/catch.hpp"
+#include "support/compiled_fits.hpp"
 
 using Catch::Matchers::WithinAbs;
 using Catch::Matchers::WithinRel;

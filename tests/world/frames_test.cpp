@@ -13,6 +13,7 @@
 #include <forcesense/world/frames.hpp>
 
 #include "support/catch.hpp"
+#include "support/compiled_fits.hpp"
 
 using Catch::Matchers::WithinAbs;
 using Catch::Matchers::WithinRel;

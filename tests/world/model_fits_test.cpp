@@ -17,6 +17,7 @@
 #include <forcesense/world/model.hpp>
 
 #include "support/catch.hpp"
+#include "support/compiled_fits.hpp"
 
 using Catch::Matchers::WithinAbs;
 using Catch::Matchers::WithinRel;

@@ -21,6 +21,9 @@
 /// offsets of Table 6-1). Methods whose premise is a particular sweep add the checks their
 /// premise needs (a full turn; an interior extremum with the slope check; a gravity-torque range
 /// well above the residual), each documented at the function.
+///
+/// The SVD-based fits are templates with one defaulted parameter only so that Eigen's SVD is
+/// compiled where they are called; see "Why the fits are templates" in world/fitting.hpp.
 #pragma once
 
 #include <algorithm>
@@ -160,8 +163,9 @@ inline Status check_six_axis_samples(const std::vector<SixAxisLoadSample>& sampl
 /// \param[in] samples readings, each averaged over many raw samples
 /// \param[in] options refusal limit
 /// \return the calibration with per-axis residuals and the condition number
-inline Expected<SixAxisFit> fit_six_axis(const std::vector<SixAxisLoadSample>& samples,
-                                         const SixAxisFitOptions& options = {}) {
+template <class = void>
+Expected<SixAxisFit> fit_six_axis(const std::vector<SixAxisLoadSample>& samples,
+                                  const SixAxisFitOptions& options = {}) {
   if (Status s = detail::check_six_axis_samples(samples, 7, "six-axis 6x6 fit"); !s) {
     return s.error();
   }
@@ -244,8 +248,9 @@ inline Expected<SixAxisFit> fit_six_axis(const std::vector<SixAxisLoadSample>& s
 /// \param[in] samples readings under known loads
 /// \param[in] options refusal limit on that condition number
 /// \return the diagonal calibration with per-axis residuals
-inline Expected<SixAxisFit> fit_six_axis_per_axis(const std::vector<SixAxisLoadSample>& samples,
-                                                  const SixAxisFitOptions& options = {}) {
+template <class = void>
+Expected<SixAxisFit> fit_six_axis_per_axis(const std::vector<SixAxisLoadSample>& samples,
+                                           const SixAxisFitOptions& options = {}) {
   if (Status s = detail::check_six_axis_samples(samples, 2, "six-axis per-axis line fit"); !s) {
     return s.error();
   }
@@ -604,13 +609,14 @@ struct CalLocalFit {
   Eigen::Index count = 0;
 };
 
-inline bool cal_local_fit(const Eigen::VectorXd& x,
-                          const Eigen::VectorXd& y,
-                          double x0,
-                          double w,
-                          int order,
-                          double res,
-                          CalLocalFit& out) {
+template <class = void>
+bool cal_local_fit(const Eigen::VectorXd& x,
+                   const Eigen::VectorXd& y,
+                   double x0,
+                   double w,
+                   int order,
+                   double res,
+                   CalLocalFit& out) {
   std::vector<Eigen::Index> idx;
   for (Eigen::Index k = 0; k < x.size(); ++k) {
     if (std::abs(x(k) - x0) <= w) {

@@ -58,6 +58,12 @@
 ///     measured 0.65 is partly sampling luck of this seed (other seeds gave 0.67-0.75).
 ///   - Always check `side_sigmas` before trusting the hinge side, and treat the fits' ellipses on
 ///     arcs under ~10° as optimistic (85 % held at 5° for the free fits, 92 % for the prior fit).
+///
+/// \par Why the fits are templates
+/// Each fit is a function template with one defaulted, unused parameter (`template <class =
+/// void>`), called as an ordinary function. Its body, with Eigen's decompositions, is then
+/// compiled only in the translation units that call it: including this header (or the umbrella)
+/// costs about a second instead of half a minute of GCC time per translation unit.
 #pragma once
 
 #include <algorithm>
@@ -495,11 +501,12 @@ inline double fit_variance(double point_sd, double weighted_rss, double dof) {
 }
 
 /// Geometric residuals |p_i - c| - r and their Jacobian with respect to (cx, cy, r).
-inline void circle_residuals(std::span<const Eigen::Vector2d> points,
-                             const Eigen::Vector2d& c,
-                             double r,
-                             Eigen::VectorXd& d,
-                             Eigen::MatrixXd& J) {
+template <class = void>
+void circle_residuals(std::span<const Eigen::Vector2d> points,
+                      const Eigen::Vector2d& c,
+                      double r,
+                      Eigen::VectorXd& d,
+                      Eigen::MatrixXd& J) {
   const auto n = static_cast<Eigen::Index>(points.size());
   d.resize(n);
   J.resize(n, 3);
@@ -529,8 +536,8 @@ inline bool algebraic_to_circle(const Eigen::Vector4d& a, Eigen::Vector2d& centr
 /// Pratt and Hyper: minimise aᵀMa subject to aᵀNa = 1 through the SVD of the data matrix
 /// X = U S Vᵀ, Y = V S Vᵀ, the eigenvector b of Y N⁻¹ Y with the smallest positive eigenvalue and
 /// a = Y⁻¹ b (Chernov's PrattSVD/HyperSVD; Al-Sharadqah and Chernov 2009, section 7).
-inline Eigen::Vector4d constrained_algebraic(const Eigen::MatrixXd& X,
-                                             const Eigen::Matrix4d& Ninv) {
+template <class = void>
+Eigen::Vector4d constrained_algebraic(const Eigen::MatrixXd& X, const Eigen::Matrix4d& Ninv) {
   // Three points give a 3 x 4 matrix; a zero row leaves XᵀX unchanged and gives four singular
   // values.
   Eigen::MatrixXd Xp = Eigen::MatrixXd::Zero(std::max<Eigen::Index>(X.rows(), 4), 4);
@@ -556,10 +563,11 @@ inline Eigen::Vector4d constrained_algebraic(const Eigen::MatrixXd& X,
 }
 
 /// Algebraic circle fit of centred, scaled points u_i (RMS distance 1 from the origin).
-inline bool algebraic_circle(const std::vector<Eigen::Vector2d>& u,
-                             CircleMethod method,
-                             Eigen::Vector2d& centre,
-                             double& radius) {
+template <class = void>
+bool algebraic_circle(const std::vector<Eigen::Vector2d>& u,
+                      CircleMethod method,
+                      Eigen::Vector2d& centre,
+                      double& radius) {
   const auto n = static_cast<Eigen::Index>(u.size());
   Eigen::MatrixXd X(n, 4);
   for (Eigen::Index i = 0; i < n; ++i) {
@@ -615,10 +623,11 @@ inline bool algebraic_circle(const std::vector<Eigen::Vector2d>& u,
 
 /// Levenberg-Marquardt on the geometric residuals, in scaled coordinates (spread 1).
 /// Returns the number of iterations, or -1 when not converged, -2 when the radius ran away.
-inline int geometric_circle(const std::vector<Eigen::Vector2d>& u,
-                            Eigen::Vector2d& centre,
-                            double& radius,
-                            const CircleFitOptions& options) {
+template <class = void>
+int geometric_circle(const std::vector<Eigen::Vector2d>& u,
+                     Eigen::Vector2d& centre,
+                     double& radius,
+                     const CircleFitOptions& options) {
   Eigen::VectorXd d;
   Eigen::MatrixXd J;
   circle_residuals(u, centre, radius, d, J);
@@ -666,9 +675,8 @@ inline int geometric_circle(const std::vector<Eigen::Vector2d>& u,
 }
 
 /// Fills rms, sigma and covariance of a 2-D circle from its geometric residuals.
-inline Status circle_statistics(std::span<const Eigen::Vector2d> points,
-                                CircleFit& fit,
-                                double point_sd) {
+template <class = void>
+Status circle_statistics(std::span<const Eigen::Vector2d> points, CircleFit& fit, double point_sd) {
   Eigen::VectorXd d;
   Eigen::MatrixXd J;
   circle_residuals(points, fit.centre, fit.radius, d, J);
@@ -710,9 +718,10 @@ inline Status circle_statistics(std::span<const Eigen::Vector2d> points,
 ///   `invalid_argument` (weight count, negative weight, bad options), `too_few_samples`,
 ///   `degenerate` (coincident points: RMS spread vs `coincident_tolerance`; no preferred
 ///   direction: (s_1 - s_2)/s_1 of the centred singular values vs `singular_ratio_threshold`).
-inline Expected<Line2Fit> fit_line(std::span<const Eigen::Vector2d> points,
-                                   std::span<const double> weights = {},
-                                   const FitOptions& options = {}) {
+template <class = void>
+Expected<Line2Fit> fit_line(std::span<const Eigen::Vector2d> points,
+                            std::span<const double> weights = {},
+                            const FitOptions& options = {}) {
   constexpr const char* what = "2-D line fit";
   if (Status s = detail::check_fit_options(options, what); !s) {
     return s.error();
@@ -765,9 +774,10 @@ inline Expected<Line2Fit> fit_line(std::span<const Eigen::Vector2d> points,
 /// \param[in] options tolerances and known noise
 /// \return the line, or the errors of the 2-D `fit_line`; `degenerate` when
 ///   (s_1 - s_2)/s_1 < `singular_ratio_threshold` (no preferred direction).
-inline Expected<Line3Fit> fit_line(std::span<const Eigen::Vector3d> points,
-                                   std::span<const double> weights = {},
-                                   const FitOptions& options = {}) {
+template <class = void>
+Expected<Line3Fit> fit_line(std::span<const Eigen::Vector3d> points,
+                            std::span<const double> weights = {},
+                            const FitOptions& options = {}) {
   constexpr const char* what = "3-D line fit";
   if (Status s = detail::check_fit_options(options, what); !s) {
     return s.error();
@@ -822,9 +832,10 @@ inline Expected<Line3Fit> fit_line(std::span<const Eigen::Vector3d> points,
 /// \param[in] options tolerances and known noise
 /// \return the plane, or the errors of `fit_line`; `degenerate` for collinear points when
 ///   s_2/s_1 < `singular_ratio_threshold`.
-inline Expected<PlaneFit> fit_plane(std::span<const Eigen::Vector3d> points,
-                                    std::span<const double> weights = {},
-                                    const FitOptions& options = {}) {
+template <class = void>
+Expected<PlaneFit> fit_plane(std::span<const Eigen::Vector3d> points,
+                             std::span<const double> weights = {},
+                             const FitOptions& options = {}) {
   constexpr const char* what = "plane fit";
   if (Status s = detail::check_fit_options(options, what); !s) {
     return s.error();
@@ -884,9 +895,10 @@ inline Expected<PlaneFit> fit_plane(std::span<const Eigen::Vector3d> points,
 ///   s_2/s_1 of the centred points vs `collinear_ratio`; effectively straight: radius / RMS spread
 ///   vs `max_radius_ratio`), `not_converged` (LM hit `max_iterations`), `ill_conditioned` (the
 ///   residual Jacobian's smallest/largest singular value <= 1e-10).
-inline Expected<CircleFit> fit_circle(std::span<const Eigen::Vector2d> points,
-                                      CircleMethod method = CircleMethod::geometric,
-                                      const CircleFitOptions& options = {}) {
+template <class = void>
+Expected<CircleFit> fit_circle(std::span<const Eigen::Vector2d> points,
+                               CircleMethod method = CircleMethod::geometric,
+                               const CircleFitOptions& options = {}) {
   const std::string what = std::string("circle fit (") + to_string(method) + ")";
   if (!(std::isfinite(options.point_sd) && options.point_sd >= 0.0) ||
       !(options.coincident_tolerance >= 0.0) || !(options.collinear_ratio >= 0.0) ||
@@ -969,9 +981,10 @@ inline Expected<CircleFit> fit_circle(std::span<const Eigen::Vector2d> points,
 /// \param[in] method the 2-D estimator used in the plane
 /// \param[in] options as for the 2-D fit; `collinear_ratio` also guards the plane fit
 /// \return the circle, or the errors of `fit_plane` and the 2-D `fit_circle`.
-inline Expected<Circle3Fit> fit_circle(std::span<const Eigen::Vector3d> points,
-                                       CircleMethod method = CircleMethod::geometric,
-                                       const CircleFitOptions& options = {}) {
+template <class = void>
+Expected<Circle3Fit> fit_circle(std::span<const Eigen::Vector3d> points,
+                                CircleMethod method = CircleMethod::geometric,
+                                const CircleFitOptions& options = {}) {
   FitOptions plane_options;
   plane_options.point_sd = options.point_sd;
   plane_options.coincident_tolerance = options.coincident_tolerance;
@@ -1019,14 +1032,15 @@ struct PriorState {
 };
 
 /// Residual vector and Jacobian of the prior fit (see `fit_circle_with_prior`).
-inline void prior_residuals(std::span<const Eigen::Vector2d> points,
-                            const CirclePrior& prior,
-                            double phi0,
-                            double sigma_p,
-                            const PriorState& x,
-                            bool free_point,
-                            Eigen::VectorXd& e,
-                            Eigen::MatrixXd& J) {
+template <class = void>
+void prior_residuals(std::span<const Eigen::Vector2d> points,
+                     const CirclePrior& prior,
+                     double phi0,
+                     double sigma_p,
+                     const PriorState& x,
+                     bool free_point,
+                     Eigen::VectorXd& e,
+                     Eigen::MatrixXd& J) {
   const auto n = static_cast<Eigen::Index>(points.size());
   const Eigen::Index np = free_point ? 4 : 2;
   const Eigen::Index m = n + 1 + (free_point ? 2 : 0);
@@ -1064,14 +1078,15 @@ inline void prior_residuals(std::span<const Eigen::Vector2d> points,
 }
 
 /// Levenberg-Marquardt for the prior fit; returns iterations or -1 when not converged.
-inline int prior_lm(std::span<const Eigen::Vector2d> points,
-                    const CirclePrior& prior,
-                    double phi0,
-                    double sigma_p,
-                    double length,
-                    bool free_point,
-                    PriorState& x,
-                    const CircleFitOptions& options) {
+template <class = void>
+int prior_lm(std::span<const Eigen::Vector2d> points,
+             const CirclePrior& prior,
+             double phi0,
+             double sigma_p,
+             double length,
+             bool free_point,
+             PriorState& x,
+             const CircleFitOptions& options) {
   Eigen::VectorXd e;
   Eigen::MatrixXd J;
   prior_residuals(points, prior, phi0, sigma_p, x, free_point, e, J);
@@ -1168,9 +1183,10 @@ inline int prior_lm(std::span<const Eigen::Vector2d> points,
 ///   (every point within `coincident_tolerance` of p0; or the path is effectively straight:
 ///   radius / RMS distance of the points from p0 above `max_radius_ratio`), `not_converged`,
 ///   `ill_conditioned` (the posterior Jacobian's smallest/largest singular value <= 1e-10).
-inline Expected<PriorCircleFit> fit_circle_with_prior(std::span<const Eigen::Vector2d> points,
-                                                      const CirclePrior& prior,
-                                                      const CircleFitOptions& options = {}) {
+template <class = void>
+Expected<PriorCircleFit> fit_circle_with_prior(std::span<const Eigen::Vector2d> points,
+                                               const CirclePrior& prior,
+                                               const CircleFitOptions& options = {}) {
   const std::string what = "circle fit with prior";
   if (!prior.point.allFinite() || !prior.direction.allFinite() || !prior.facing.allFinite() ||
       !std::isfinite(prior.direction_sd) || !std::isfinite(prior.point_sd)) {
@@ -1307,10 +1323,11 @@ inline Expected<PriorCircleFit> fit_circle_with_prior(std::span<const Eigen::Vec
 namespace detail {
 
 /// One least-squares polynomial of order k in the scaled variable t; false when rank-deficient.
-inline bool polynomial_order(const Eigen::VectorXd& t,
-                             const Eigen::VectorXd& y,
-                             int order,
-                             PolynomialFit& fit) {
+template <class = void>
+bool polynomial_order(const Eigen::VectorXd& t,
+                      const Eigen::VectorXd& y,
+                      int order,
+                      PolynomialFit& fit) {
   const Eigen::Index n = t.size();
   const Eigen::Index p = order + 1;
   Eigen::MatrixXd V(n, p);
@@ -1364,12 +1381,13 @@ inline double order_score(const PolynomialFit& f, OrderCriterion c) {
 }
 
 /// Checks x and y and builds the scaled variable.
-inline Status polynomial_data(std::span<const double> x,
-                              std::span<const double> y,
-                              Eigen::VectorXd& t,
-                              Eigen::VectorXd& yv,
-                              double& offset,
-                              double& scale) {
+template <class = void>
+Status polynomial_data(std::span<const double> x,
+                       std::span<const double> y,
+                       Eigen::VectorXd& t,
+                       Eigen::VectorXd& yv,
+                       double& offset,
+                       double& scale) {
   if (x.size() != y.size()) {
     return make_error(Errc::invalid_argument, "polynomial fit: " + std::to_string(x.size()) +
                                                   " x values but " + std::to_string(y.size()) +
@@ -1444,9 +1462,10 @@ inline Eigen::VectorXd PolynomialFit::power_coefficients() const {
 /// \return the fit (`reason` = `fixed`), or an error: `invalid_argument` (sizes differ, order
 ///   < 0), `not_finite` (index given), `too_few_samples` (needs order + 2 samples so the noise
 ///   can be estimated), `degenerate` (fewer distinct x values than order + 1: QR rank).
-inline Expected<PolynomialFit> fit_polynomial(std::span<const double> x,
-                                              std::span<const double> y,
-                                              int order) {
+template <class = void>
+Expected<PolynomialFit> fit_polynomial(std::span<const double> x,
+                                       std::span<const double> y,
+                                       int order) {
   if (order < 0) {
     return make_error(Errc::invalid_argument,
                       "polynomial fit: order " + std::to_string(order) + " < 0");
@@ -1493,9 +1512,10 @@ inline Expected<PolynomialFit> fit_polynomial(std::span<const double> x,
 /// \param[in] options orders, threshold, criterion and patience
 /// \return the chosen fit, or an error: `invalid_argument` (sizes or options), `not_finite`,
 ///   `too_few_samples` / `degenerate` when not even `min_order` can be fitted.
-inline Expected<PolynomialFit> fit_polynomial_escalating(std::span<const double> x,
-                                                         std::span<const double> y,
-                                                         const PolynomialOptions& options = {}) {
+template <class = void>
+Expected<PolynomialFit> fit_polynomial_escalating(std::span<const double> x,
+                                                  std::span<const double> y,
+                                                  const PolynomialOptions& options = {}) {
   if (options.min_order < 0 || options.max_order < options.min_order || options.patience < 1 ||
       !(options.r_squared_threshold > 0.0 && options.r_squared_threshold <= 1.0)) {
     return make_error(Errc::invalid_argument,

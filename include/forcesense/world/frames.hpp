@@ -14,6 +14,9 @@
 ///   angle between the edge vectors p2 − p1 and p3 − p1, i.e. the points are nearly collinear.
 ///   With touch noise σ [m] on edges of length L [m], the angular error of a normal grows like
 ///   σ / (L · sine), which is why a small sine is refused rather than used.
+///
+/// The `vision_frame` overloads are templates only so that their bodies (one calls `fit_line`)
+/// are compiled where they are called; see "Why the fits are templates" in world/fitting.hpp.
 #pragma once
 
 #include <algorithm>
@@ -169,10 +172,11 @@ struct VisionFrame {
 /// \return the frame with `yaw_sd` 0, or an error: `not_finite`; `degenerate` when
 ///   `options.up` or the direction is zero, or the sine of the line's angle to vertical,
 ///   `|d × up| / (|d| |up|)`, is below `options.min_sine_to_vertical` (nearly vertical line)
-inline Expected<VisionFrame> vision_frame(const Vector3& latch_point,
-                                          const Vector3& line_direction,
-                                          const Vector3& x_hint,
-                                          const VisionFrameOptions& options = {}) {
+template <class = void>
+Expected<VisionFrame> vision_frame(const Vector3& latch_point,
+                                   const Vector3& line_direction,
+                                   const Vector3& x_hint,
+                                   const VisionFrameOptions& options = {}) {
   constexpr const char* where = "vision_frame";
   if (!latch_point.allFinite() || !line_direction.allFinite() || !x_hint.allFinite() ||
       !options.up.allFinite() || !options.latch_covariance.allFinite() ||
@@ -219,10 +223,11 @@ inline Expected<VisionFrame> vision_frame(const Vector3& latch_point,
 /// \param[in] x_hint      a direction x should point along, world frame [-]
 /// \param[in] options     vertical, threshold and uncertainty settings
 /// \return as the direction overload, with `yaw_sd` and the heading variance filled in
-inline Expected<VisionFrame> vision_frame(const Vector3& latch_point,
-                                          const Line3Fit& line,
-                                          const Vector3& x_hint,
-                                          const VisionFrameOptions& options = {}) {
+template <class = void>
+Expected<VisionFrame> vision_frame(const Vector3& latch_point,
+                                   const Line3Fit& line,
+                                   const Vector3& x_hint,
+                                   const VisionFrameOptions& options = {}) {
   auto f = vision_frame(latch_point, line.direction, x_hint, options);
   if (!f) {
     return f;
@@ -249,9 +254,10 @@ inline Expected<VisionFrame> vision_frame(const Vector3& latch_point,
 /// \param[in] options      vertical, threshold and uncertainty settings
 /// \return as the fitted-line overload, or the errors of `fit_line` (too few, coincident,
 ///   collinear, non-finite points), prefixed with "vision_frame: "
-inline Expected<VisionFrame> vision_frame(const Vector3& latch_point,
-                                          std::span<const Vector3> cloud_points,
-                                          const VisionFrameOptions& options = {}) {
+template <class = void>
+Expected<VisionFrame> vision_frame(const Vector3& latch_point,
+                                   std::span<const Vector3> cloud_points,
+                                   const VisionFrameOptions& options = {}) {
   FitOptions fit_options;
   fit_options.point_sd = options.cloud_point_sd;
   auto line = fit_line(cloud_points, {}, fit_options);

@@ -2,6 +2,7 @@
 /// \brief Internals of sensors/calibration.hpp: a column-scaled SVD least-squares solve that
 /// reports its condition number and the unscaled covariance factor, and number formatting for
 /// error messages. Setup code only (allocates).
+/// `cal_least_squares` is a template only to defer compiling Eigen's SVD to its callers.
 #pragma once
 
 #include <array>
@@ -28,7 +29,8 @@ struct CalLeastSquares {
 /// Column-scaled SVD solve. Columns are scaled to unit norm first so that the condition number
 /// measures how independent the regressors are, not their units; a zero column gives an
 /// infinite condition number.
-inline CalLeastSquares cal_least_squares(const Eigen::MatrixXd& A, const Eigen::VectorXd& y) {
+template <class = void>
+CalLeastSquares cal_least_squares(const Eigen::MatrixXd& A, const Eigen::VectorXd& y) {
   CalLeastSquares r;
   const Eigen::Index n = A.cols();
   Eigen::VectorXd scale(n);
