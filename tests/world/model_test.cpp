@@ -19,7 +19,6 @@
 #include <string>
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 #include <forcesense/world/model.hpp>
@@ -179,9 +178,11 @@ Eigen::Matrix<double, N, N> tilts_to_chart(const Eigen::Matrix<double, N, N>& co
   return G * cov * G.transpose();
 }
 
+/// True when M is positive definite: its Cholesky factorisation exists (every eigenvalue > 0).
+/// Cholesky rather than an eigen-solver: the same verdict at a tenth of the compile time.
 template <int N>
-double min_eigenvalue(const Eigen::Matrix<double, N, N>& M) {
-  return Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>>(M).eigenvalues().minCoeff();
+bool positive_definite(const Eigen::Matrix<double, N, N>& M) {
+  return Eigen::LLT<Eigen::Matrix<double, N, N>>(M).info() == Eigen::Success;
 }
 
 }  // namespace
@@ -229,8 +230,8 @@ TEST_CASE("fusing two points equals the closed-form information-weighted mean",
   CHECK_THAT((f->covariance - P).norm(), WithinAbs(0.0, 1e-14));
   const Vector3 z = touch.position - vision.position;
   CHECK_THAT(r.nis, WithinRel(z.dot((vision.covariance + touch.covariance).inverse() * z), 1e-9));
-  CHECK(min_eigenvalue<3>(vision.covariance - f->covariance) > 0.0);
-  CHECK(min_eigenvalue<3>(touch.covariance - f->covariance) > 0.0);
+  CHECK(positive_definite<3>(vision.covariance - f->covariance));
+  CHECK(positive_definite<3>(touch.covariance - f->covariance));
 
   SECTION("n equal touches shrink the covariance to (Yv + n Yt)^-1") {
     for (int i = 1; i < 10; ++i) {
@@ -310,8 +311,8 @@ TEST_CASE("plane fusion is consistent and shrinks the covariance",
       // Fused covariance smaller than either input, both expressed in the fused chart.
       const auto Pv = tilts_to_chart<3>(vision.covariance, vision.normal, f.normal, 0, 2);
       const auto Pt = tilts_to_chart<3>(touch.covariance, touch.normal, f.normal, 0, 2);
-      CHECK(min_eigenvalue<3>(Pv - f.covariance) > 0.0);
-      CHECK(min_eigenvalue<3>(Pt - f.covariance) > 0.0);
+      CHECK(positive_definite<3>(Pv - f.covariance));
+      CHECK(positive_definite<3>(Pt - f.covariance));
     }
   }
   stats.check();
@@ -404,8 +405,8 @@ TEST_CASE("circle (door arc and hinge) fusion is consistent and shrinks the cova
     if (trial < 50) {
       const auto Pv = tilts_to_chart<6>(vision.covariance, vision.axis, f.axis, 4);
       const auto Pt = tilts_to_chart<6>(touch.covariance, touch.axis, f.axis, 4);
-      CHECK(min_eigenvalue<6>(Pv - f.covariance) > 0.0);
-      CHECK(min_eigenvalue<6>(Pt - f.covariance) > 0.0);
+      CHECK(positive_definite<6>(Pv - f.covariance));
+      CHECK(positive_definite<6>(Pt - f.covariance));
     }
   }
   stats.check();
@@ -444,8 +445,8 @@ TEST_CASE("frame fusion is consistent", "[world][model][frame][fusion]") {
     e << T_true.translation() - f.T_world_frame.translation(), aa.angle() * aa.axis();
     stats.add(e, f.covariance, r.nis);
     if (trial < 50) {
-      CHECK(min_eigenvalue<6>(vision.covariance - f.covariance) > 0.0);
-      CHECK(min_eigenvalue<6>(touch.covariance - f.covariance) > 0.0);
+      CHECK(positive_definite<6>(vision.covariance - f.covariance));
+      CHECK(positive_definite<6>(touch.covariance - f.covariance));
     }
   }
   stats.check();
