@@ -6,13 +6,12 @@
 #include <limits>
 #include <random>
 
-#include <Eigen/Cholesky>
-
 #include <forcesense/chain.hpp>
 #include <forcesense/robots.hpp>
 
 #include "support/catch.hpp"
 #include "support/chain_reference.hpp"
+#include "support/definiteness.hpp"
 
 namespace fs = forcesense;
 namespace ft = forcesense::test;
@@ -190,11 +189,7 @@ void check_rnea(std::mt19937& rng, bool expect_positive_definite) {
     const Mat<ChainT> M_ref = mass_matrix_from_jacobians(s, payload);
     CHECK((M - M_ref).cwiseAbs().maxCoeff() < 1e-10);
     CHECK((M - M.transpose()).cwiseAbs().maxCoeff() < 1e-10);
-    // Every eigenvalue of M above a floor <=> the Cholesky factor of M - floor I exists (a tenth
-    // of an eigen-solver's compile time per robot).
-    const double floor = expect_positive_definite ? 1e-6 : -1e-10;
-    const Mat<ChainT> shifted = 0.5 * (M + M.transpose()) - floor * Mat<ChainT>::Identity();
-    CHECK(Eigen::LLT<Mat<ChainT>>(shifted).info() == Eigen::Success);
+    CHECK(fs::test::eigenvalues_above(M, expect_positive_definite ? 1e-6 : -1e-10));
 
     // tau(q, qd, qdd) - tau(q, qd, 0) = M qdd.
     Vec<ChainT> tau_full;

@@ -24,6 +24,7 @@
 #include <forcesense/world/model.hpp>
 
 #include "support/catch.hpp"
+#include "support/definiteness.hpp"
 
 using Catch::Matchers::WithinAbs;
 using Catch::Matchers::WithinRel;
@@ -178,13 +179,6 @@ Eigen::Matrix<double, N, N> tilts_to_chart(const Eigen::Matrix<double, N, N>& co
   return G * cov * G.transpose();
 }
 
-/// True when M is positive definite: its Cholesky factorisation exists (every eigenvalue > 0).
-/// Cholesky rather than an eigen-solver: the same verdict at a tenth of the compile time.
-template <int N>
-bool positive_definite(const Eigen::Matrix<double, N, N>& M) {
-  return Eigen::LLT<Eigen::Matrix<double, N, N>>(M).info() == Eigen::Success;
-}
-
 }  // namespace
 
 TEST_CASE("chi-square helper matches tabulated quantiles", "[world][model][self-test]") {
@@ -230,8 +224,8 @@ TEST_CASE("fusing two points equals the closed-form information-weighted mean",
   CHECK_THAT((f->covariance - P).norm(), WithinAbs(0.0, 1e-14));
   const Vector3 z = touch.position - vision.position;
   CHECK_THAT(r.nis, WithinRel(z.dot((vision.covariance + touch.covariance).inverse() * z), 1e-9));
-  CHECK(positive_definite<3>(vision.covariance - f->covariance));
-  CHECK(positive_definite<3>(touch.covariance - f->covariance));
+  CHECK(forcesense::test::eigenvalues_above(vision.covariance - f->covariance, 0.0));
+  CHECK(forcesense::test::eigenvalues_above(touch.covariance - f->covariance, 0.0));
 
   SECTION("n equal touches shrink the covariance to (Yv + n Yt)^-1") {
     for (int i = 1; i < 10; ++i) {
@@ -311,8 +305,8 @@ TEST_CASE("plane fusion is consistent and shrinks the covariance",
       // Fused covariance smaller than either input, both expressed in the fused chart.
       const auto Pv = tilts_to_chart<3>(vision.covariance, vision.normal, f.normal, 0, 2);
       const auto Pt = tilts_to_chart<3>(touch.covariance, touch.normal, f.normal, 0, 2);
-      CHECK(positive_definite<3>(Pv - f.covariance));
-      CHECK(positive_definite<3>(Pt - f.covariance));
+      CHECK(forcesense::test::eigenvalues_above(Pv - f.covariance, 0.0));
+      CHECK(forcesense::test::eigenvalues_above(Pt - f.covariance, 0.0));
     }
   }
   stats.check();
@@ -405,8 +399,8 @@ TEST_CASE("circle (door arc and hinge) fusion is consistent and shrinks the cova
     if (trial < 50) {
       const auto Pv = tilts_to_chart<6>(vision.covariance, vision.axis, f.axis, 4);
       const auto Pt = tilts_to_chart<6>(touch.covariance, touch.axis, f.axis, 4);
-      CHECK(positive_definite<6>(Pv - f.covariance));
-      CHECK(positive_definite<6>(Pt - f.covariance));
+      CHECK(forcesense::test::eigenvalues_above(Pv - f.covariance, 0.0));
+      CHECK(forcesense::test::eigenvalues_above(Pt - f.covariance, 0.0));
     }
   }
   stats.check();
@@ -445,8 +439,8 @@ TEST_CASE("frame fusion is consistent", "[world][model][frame][fusion]") {
     e << T_true.translation() - f.T_world_frame.translation(), aa.angle() * aa.axis();
     stats.add(e, f.covariance, r.nis);
     if (trial < 50) {
-      CHECK(positive_definite<6>(vision.covariance - f.covariance));
-      CHECK(positive_definite<6>(touch.covariance - f.covariance));
+      CHECK(forcesense::test::eigenvalues_above(vision.covariance - f.covariance, 0.0));
+      CHECK(forcesense::test::eigenvalues_above(touch.covariance - f.covariance, 0.0));
     }
   }
   stats.check();
