@@ -62,8 +62,10 @@
 /// \par Why the fits are templates
 /// Each fit is a function template with one defaulted, unused parameter (`template <class =
 /// void>`), called as an ordinary function. Its body, with Eigen's decompositions, is then
-/// compiled only in the translation units that call it: including this header (or the umbrella)
-/// costs about a second instead of half a minute of GCC time per translation unit.
+/// compiled only in the translation units that call it: including this header costs GCC 12 about
+/// 3 s per translation unit (mostly Eigen's own headers) instead of 30 s. A project that calls a
+/// fit from many files can compile it once with an explicit instantiation
+/// (tests/support/compiled_fits.hpp shows how).
 #pragma once
 
 #include <algorithm>
