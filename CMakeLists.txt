@@ -43,6 +43,13 @@ endif()
 
 if(FORCESENSE_BUILD_TESTS)
   enable_testing()
+endif()
+# The hardware layer's library (examples/hardware): the examples link it and tests/hardware tests
+# it, so it is built when either is on; its programs only with the examples.
+if(FORCESENSE_BUILD_TESTS OR FORCESENSE_BUILD_EXAMPLES)
+  add_subdirectory(examples/hardware)
+endif()
+if(FORCESENSE_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(FORCESENSE_BUILD_BENCHMARKS)

@@ -50,6 +50,12 @@ foreach(area IN ITEMS world sensors)
   endif()
 endforeach()
 
+# The hardware layer's tests link its library, and count allocations in its receive paths.
+if(TARGET forcesense_hardware AND TARGET forcesense_hardware_tests)
+  target_sources(forcesense_hardware_tests PRIVATE support/alloc_counter.cpp)
+  target_link_libraries(forcesense_hardware_tests PRIVATE forcesense_hardware)
+endif()
+
 # Real-time rules: counts every heap allocation (malloc family and operator new) across cycles of
 # every per-cycle API, with Eigen's own malloc guard on as well.
 forcesense_add_test_area(realtime support/alloc_counter.cpp)
