@@ -26,7 +26,6 @@
 #include <forcesense/sensors/six_axis.hpp>
 
 #include "common/cli.hpp"
-#include "common/http.hpp"
 #include "common/udp.hpp"
 #include "monitor_checks.hpp"
 #include "netft/client.hpp"
@@ -339,23 +338,17 @@ int main(int argc, char** argv) {
   }
 
   // The configuration from the device (or a file): counts per unit and ratings.
-  std::string xml;
+  fs::Expected<netft::NetFtConfig> config = netft::NetFtConfig{};
   if (o.config_xml) {
     const auto text = read_file(*o.config_xml);
     if (!text) {
       std::fprintf(stderr, "netft_monitor: cannot open '%s'\n", o.config_xml->c_str());
       return 1;
     }
-    xml = *text;
+    config = netft::parse_netft_config(*text);
   } else {
-    auto page = hw::http_get(http, "/netftapi2.xml", 2.0);
-    if (!page) {
-      std::fprintf(stderr, "netft_monitor: %s\n", page.error().what().c_str());
-      return 1;
-    }
-    xml = std::move(*page);
+    config = netft::fetch_netft_config(http, 2.0);
   }
-  const auto config = netft::parse_netft_config(xml);
   if (!config) {
     std::fprintf(stderr, "netft_monitor: %s\n", config.error().what().c_str());
     return 1;
@@ -407,8 +400,9 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "netft_monitor: %s\n", s.error().what().c_str());
       return 1;
     }
-    // Records already in flight are unbiased: let them pass.
-    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+    // Records already in flight are unbiased: let them pass (a sensor on a direct link
+    // answers within a millisecond; the margin covers a busy machine running the simulator).
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   (void)client->poll(hw::monotonic_seconds());
 

@@ -33,12 +33,13 @@ struct FakeSensor {
 };
 
 netft::NetFtClient make_client(const hw::SocketAddress& sensor,
-                               netft::Handover handover = netft::Handover::newest) {
+                               netft::Handover handover = netft::Handover::newest,
+                               double timeout = 1.0) {
   netft::NetFtClientOptions o;
   o.sensor = sensor;
   o.counts_per_force = 1e6;
   o.counts_per_torque = 1e6;
-  o.guard = {0, 0.05};
+  o.guard = {0, timeout};
   o.handover = handover;
   auto c = netft::NetFtClient::open(o);
   REQUIRE(c);
@@ -90,6 +91,25 @@ TEST_CASE("the client sends start, bias and stop requests byte for byte",
   }
 }
 
+TEST_CASE("the client never biases by itself", "[hardware][netft][client]") {
+  FakeSensor sensor;
+  auto client = make_client(sensor.address);
+  REQUIRE(client.start_streaming());
+  const auto to = client_address(client);
+  for (std::uint32_t s = 1; s <= 20; ++s) {
+    send_record(sensor.socket, to, s);
+    (void)client.wait(1.0);
+    (void)client.poll(0.001 * s);
+  }
+  std::array<std::uint8_t, 64> buf{};
+  REQUIRE(sensor.socket.wait_readable(1.0));
+  const hw::Datagram d = sensor.socket.receive(buf);
+  REQUIRE(d.size == netft::request_size);
+  CHECK(netft::parse_request(std::span<const std::uint8_t>(buf.data(), d.size)).request.command ==
+        netft::RdtCommand::start_realtime);
+  CHECK_FALSE(sensor.socket.wait_readable(0.05));  // nothing else: no bias, no stop
+}
+
 TEST_CASE("the client drains a burst and hands over the newest record",
           "[hardware][netft][client]") {
   FakeSensor sensor;
@@ -99,7 +119,8 @@ TEST_CASE("the client drains a burst and hands over the newest record",
     send_record(sensor.socket, to, s, static_cast<std::int32_t>(1000 * s));
   }
   REQUIRE(client.wait(1.0));
-  const netft::NetFtCycle c = client.poll(10.0);
+  const double now = hw::monotonic_seconds();
+  const netft::NetFtCycle c = client.poll(now);
   CHECK(c.fresh);
   CHECK(c.received == 50);
   CHECK(c.skipped == 49);
@@ -107,7 +128,9 @@ TEST_CASE("the client drains a burst and hands over the newest record",
   CHECK(c.lost == 0);
   CHECK(c.sample.status.ok());
   CHECK(c.sample.sequence == 50);
-  CHECK(c.sample.stamp == 10.0);
+  CHECK(c.sample.stamp <= now);  // the arrival time on the caller's clock
+  CHECK(c.sample.stamp > now - 1.0);
+  CHECK_THAT(c.lag, WithinAbs(now - c.sample.stamp, 1e-12));
   CHECK_THAT(c.sample.value(0), WithinAbs(0.05, 1e-15));  // 50000 counts / 1e6 counts per N
   CHECK_THAT(c.sample.value(1), WithinAbs(2.0, 1e-15));
   CHECK_THAT(c.sample.value(2), WithinAbs(-3.0, 1e-15));
@@ -126,7 +149,7 @@ TEST_CASE("the client can hand over the mean of a cycle's records", "[hardware][
     send_record(sensor.socket, to, s, static_cast<std::int32_t>(1000 * s));
   }
   REQUIRE(client.wait(1.0));
-  const netft::NetFtCycle c = client.poll(1.0);
+  const netft::NetFtCycle c = client.poll(hw::monotonic_seconds());
   CHECK(c.used == 4);
   CHECK(c.skipped == 0);
   CHECK_THAT(c.sample.value(0), WithinAbs(0.0025, 1e-15));  // mean of 1..4 thousand counts
@@ -141,10 +164,10 @@ TEST_CASE("a lost record makes the cycle's sample stale and is counted",
   send_record(sensor.socket, to, 1);
   send_record(sensor.socket, to, 2);
   REQUIRE(client.wait(1.0));
-  CHECK(client.poll(1.0).sample.status.ok());
+  CHECK(client.poll(hw::monotonic_seconds()).sample.status.ok());
   send_record(sensor.socket, to, 4);  // 3 lost
   REQUIRE(client.wait(1.0));
-  const auto c = client.poll(1.01);
+  const auto c = client.poll(hw::monotonic_seconds());
   CHECK(c.fresh);
   CHECK_FALSE(c.sample.status.ok());
   CHECK(c.sample.status.has(SampleFlag::stale));
@@ -152,7 +175,8 @@ TEST_CASE("a lost record makes the cycle's sample stale and is counted",
   CHECK(c.lost == 1);
   send_record(sensor.socket, to, 5);
   REQUIRE(client.wait(1.0));
-  CHECK(client.poll(1.02).sample.status.ok());  // the next in-order record is fine again
+  CHECK(client.poll(hw::monotonic_seconds())
+            .sample.status.ok());  // the next in-order record is fine again
   CHECK(client.totals().lost == 1);
 }
 
@@ -167,7 +191,7 @@ TEST_CASE("repeated and older records are dropped, counted and flag the cycle",
   send_record(sensor.socket, to, 3, 9000);  // duplicate
   send_record(sensor.socket, to, 2, 9000);  // reordered
   REQUIRE(client.wait(1.0));
-  const auto c = client.poll(1.0);
+  const auto c = client.poll(hw::monotonic_seconds());
   CHECK(c.received == 5);
   CHECK(c.out_of_order == 2);
   CHECK(c.sample.sequence == 3);
@@ -182,20 +206,20 @@ TEST_CASE("the device status word sets the sample flags", "[hardware][netft][cli
   const auto to = client_address(client);
   send_record(sensor.socket, to, 1, 0, 0x80020000U);  // error summary + saturation
   REQUIRE(client.wait(1.0));
-  const auto bad = client.poll(1.0);
+  const auto bad = client.poll(hw::monotonic_seconds());
   CHECK_FALSE(bad.sample.status.ok());
   CHECK(bad.sample.status.has(SampleFlag::device_fault));
   CHECK(bad.sample.status.has(SampleFlag::saturated));
   send_record(sensor.socket, to, 2, 0, 0x00010000U);  // latched monitor only: informational
   REQUIRE(client.wait(1.0));
-  const auto latched = client.poll(1.01);
+  const auto latched = client.poll(hw::monotonic_seconds());
   CHECK(latched.sample.status.ok());
   CHECK(latched.sample.status.has(SampleFlag::monitor_latched));
   // A fault on a skipped record of the cycle still flags the handed-over sample.
   send_record(sensor.socket, to, 3, 0, 0x00004000U);
   send_record(sensor.socket, to, 4, 0, 0);
   REQUIRE(client.wait(1.0));
-  const auto skipped = client.poll(1.02);
+  const auto skipped = client.poll(hw::monotonic_seconds());
   CHECK(skipped.sample.sequence == 4);
   CHECK(skipped.sample.status.has(SampleFlag::device_fault));
 }
@@ -203,7 +227,7 @@ TEST_CASE("the device status word sets the sample flags", "[hardware][netft][cli
 TEST_CASE("a silent sensor is stale after the receive time-out, never ok",
           "[hardware][netft][client]") {
   FakeSensor sensor;
-  auto client = make_client(sensor.address);
+  auto client = make_client(sensor.address, netft::Handover::newest, 0.5);
   // Nothing received yet: stale from the first cycle.
   const auto none = client.poll(0.0);
   CHECK_FALSE(none.fresh);
@@ -211,10 +235,10 @@ TEST_CASE("a silent sensor is stale after the receive time-out, never ok",
   send_record(sensor.socket, client_address(client), 1);
   REQUIRE(client.wait(1.0));
   CHECK(client.poll(1.0).sample.status.ok());
-  const auto within = client.poll(1.04);  // within the 0.05 s time-out: old but not yet stale
+  const auto within = client.poll(1.25);  // within the 0.5 s time-out: old but not yet stale
   CHECK_FALSE(within.fresh);
   CHECK(within.sample.status.ok());
-  const auto late = client.poll(1.06);
+  const auto late = client.poll(1.6);
   CHECK_FALSE(late.fresh);
   CHECK_FALSE(late.sample.status.ok());
   CHECK(late.sample.status.has(SampleFlag::stale));
@@ -231,7 +255,7 @@ TEST_CASE("truncated, oversized and foreign datagrams are rejected with a reason
   const std::vector<std::uint8_t> huge(2000, 0xAB);
   REQUIRE(sensor.socket.send_to(short_one, to));
   REQUIRE(client.wait(1.0));
-  auto c = client.poll(1.0);
+  auto c = client.poll(hw::monotonic_seconds());
   CHECK(c.rejected == 1);
   CHECK(c.last_rejection == netft::DatagramError::truncated);
   CHECK_FALSE(c.fresh);
@@ -239,7 +263,7 @@ TEST_CASE("truncated, oversized and foreign datagrams are rejected with a reason
   REQUIRE(sensor.socket.send_to(long_one, to));
   REQUIRE(sensor.socket.send_to(huge, to));
   REQUIRE(client.wait(1.0));
-  c = client.poll(1.0);
+  c = client.poll(hw::monotonic_seconds());
   CHECK(c.rejected == 2);
   CHECK(c.last_rejection == netft::DatagramError::oversized);
   CHECK(c.received == 0);
@@ -247,7 +271,7 @@ TEST_CASE("truncated, oversized and foreign datagrams are rejected with a reason
   FakeSensor other;
   send_record(other.socket, to, 1);
   REQUIRE(client.wait(1.0));
-  c = client.poll(1.0);
+  c = client.poll(hw::monotonic_seconds());
   CHECK(c.rejected == 1);
   CHECK(c.last_rejection == netft::DatagramError::foreign_source);
   CHECK_FALSE(c.fresh);
@@ -298,7 +322,10 @@ TEST_CASE("the client reads the simulator's scripted wrench after fetching its X
   const auto page =
       hw::http_get(hw::SocketAddress::loopback_v4((*sim)->http_port()), "/netftapi2.xml", 2.0);
   REQUIRE(page);
-  const auto config = netft::parse_netft_config(*page);
+  CHECK(netft::active_configuration(*page) == 0);
+  // The active configuration's page (?index=0), as a real sensor is read.
+  const auto config =
+      netft::fetch_netft_config(hw::SocketAddress::loopback_v4((*sim)->http_port()), 2.0);
   REQUIRE(config);
   CHECK(config->rdt_rate == 7000.0);
   const auto missing =
@@ -324,11 +351,18 @@ TEST_CASE("the client reads the simulator's scripted wrench after fetching its X
   }
   // Software bias: the device subtracts its reading from then on; the client never does.
   REQUIRE(client->bias());
-  std::this_thread::sleep_for(std::chrono::milliseconds(30));
-  (void)client->poll(hw::monotonic_seconds());
-  std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  const auto biased = client->poll(hw::monotonic_seconds());
+  // Records in flight when the command arrives are still unbiased: poll until the zero shows
+  // (within a second; the simulator handles the command within a few milliseconds).
+  netft::NetFtCycle biased;
+  for (const double t_end = hw::monotonic_seconds() + 1.0; hw::monotonic_seconds() < t_end;) {
+    (void)client->wait(0.1);
+    biased = client->poll(hw::monotonic_seconds());
+    if (biased.fresh && biased.sample.value.cwiseAbs().maxCoeff() < 1e-5) {
+      break;
+    }
+  }
   REQUIRE(biased.fresh);
+  CHECK(biased.sample.status.ok());
   CHECK(biased.sample.value.cwiseAbs().maxCoeff() < 1e-5);
   CHECK((*sim)->bias_requests() == 1);
   REQUIRE(client->stop_streaming());

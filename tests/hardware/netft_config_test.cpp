@@ -97,3 +97,11 @@ TEST_CASE("the simulator's generated page parses back to its numbers",
   CHECK_THAT(c->range.limit_fn[4], WithinRel(10.0, 1e-12));
   CHECK(c->rdt_rate == 7000.0);
 }
+
+TEST_CASE("the active configuration index is read from setcfgsel", "[hardware][netft][config]") {
+  CHECK(netft::active_configuration("<netft><setcfgsel>3</setcfgsel></netft>") == 3);
+  CHECK(netft::active_configuration("<netft><setcfgsel> 0 </setcfgsel></netft>") == 0);
+  CHECK_FALSE(netft::active_configuration("<netft></netft>"));
+  CHECK_FALSE(netft::active_configuration("<netft><setcfgsel>-1</setcfgsel></netft>"));
+  CHECK_FALSE(netft::active_configuration("<netft><setcfgsel>two</setcfgsel></netft>"));
+}

@@ -63,11 +63,14 @@ Vector6 NetFtClient::to_si(const std::array<std::int32_t, 6>& counts) const noex
 
 NetFtCycle NetFtClient::poll(double now) noexcept {
   NetFtCycle c;
+  // Kernel arrival stamps (CLOCK_REALTIME) mapped onto the caller's clock, so that gaps are
+  // judged between arrivals: a late control cycle does not make a streaming sensor look silent.
+  const double to_caller = now - realtime_seconds();
   SensorStatus flags;
   Vector6 sum = Vector6::Zero();
   Vector6 newest = Vector6::Zero();
   std::uint32_t newest_seq = 0;
-  double newest_arrival = 0.0;
+  double newest_stamp = now;
   bool drained = false;
   for (std::size_t k = 0; k < options_.max_datagrams_per_poll; ++k) {
     const Datagram d = socket_.receive(buffer_);
@@ -99,7 +102,9 @@ NetFtCycle NetFtClient::poll(double now) noexcept {
     ++c.received;
     const SensorStatus device = netft_status_flags(p.record.status);
     flags.bits |= device.bits;
-    const StaleCheck check = guard_.check(p.record.rdt_sequence, now);
+    double stamp = d.arrival_realtime + to_caller;
+    stamp = stamp < now ? stamp : now;
+    const StaleCheck check = guard_.check(p.record.rdt_sequence, stamp);
     c.lost += check.lost;
     if (!check.ok()) {
       flags.set(SampleFlag::stale);
@@ -114,7 +119,7 @@ NetFtCycle NetFtClient::poll(double now) noexcept {
     newest = to_si(p.record.counts);
     sum += newest;
     newest_seq = p.record.rdt_sequence;
-    newest_arrival = d.arrival_realtime;
+    newest_stamp = stamp;
     ++c.used;
   }
   c.backlog = !drained && socket_.wait_readable(0.0);
@@ -129,10 +134,9 @@ NetFtCycle NetFtClient::poll(double now) noexcept {
       c.used = 1;
     }
     last_.sequence = newest_seq;
-    const double age = realtime_seconds() - newest_arrival;
-    c.lag = age > 0.0 ? age : 0.0;
+    last_.stamp = newest_stamp;
+    c.lag = now - newest_stamp;
   }
-  last_.stamp = now;
   // Flags describe this cycle only; a silent cycle past the time-out is stale.
   last_.status = flags;
   if (!c.fresh && guard_.is_stale(now)) {

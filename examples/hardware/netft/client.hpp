@@ -47,8 +47,10 @@ struct NetFtClientOptions {
   SocketAddress sensor;            ///< address and RDT port of the sensor (required)
   double counts_per_force = 0.0;   ///< counts per N, from the device's XML (> 0)
   double counts_per_torque = 0.0;  ///< counts per N·m, from the device's XML (> 0)
-  /// Sequence and time checks. `max_time_gap` is the receive time-out [s]: no record for that
-  /// long makes the sample stale.
+  /// Sequence and time checks. `max_time_gap` is the receive time-out [s]: no record arriving
+  /// for that long makes the sample stale. Gaps are measured between kernel arrival stamps
+  /// (mapped onto the caller's clock), so a late control cycle alone is not a fault; a
+  /// backwards step of the system clock between two polls can be (fail-safe).
   StaleGuardConfig guard{0, 0.05};
   Handover handover = Handover::newest;       ///< what `poll` hands over
   std::size_t max_datagrams_per_poll = 4096;  ///< bound on one poll's work (>= 1)
@@ -57,9 +59,10 @@ struct NetFtClientOptions {
 
 /// \brief What one `poll` read and handed over.
 struct NetFtCycle {
-  /// The handed-over sample [N, N·m, sensor frame]: stamp = the poll's `now`, sequence = the
-  /// newest record's rdt_sequence, flags as in the file comment. When `fresh` is false it is the
-  /// previous sample (flagged `stale` once the time-out has passed).
+  /// The handed-over sample [N, N·m, sensor frame]: stamp = the newest record's kernel arrival
+  /// time on the caller's clock, sequence = its rdt_sequence, flags as in the file comment.
+  /// When `fresh` is false it is the previous sample (flagged `stale` once the time-out has
+  /// passed).
   SensorSample<Vector6> sample{};
   bool fresh = false;              ///< at least one in-order record was read this cycle
   std::uint32_t received = 0;      ///< records read this cycle (in order or not)
@@ -70,7 +73,7 @@ struct NetFtCycle {
   std::uint32_t rejected = 0;      ///< datagrams rejected this cycle
   DatagramError last_rejection = DatagramError::none;  ///< reason of the last rejection
   StaleReason stale_reason = StaleReason::none;        ///< first guard fault of the cycle
-  double lag = 0.0;      ///< age of the handed-over record at the end of the poll [s]
+  double lag = 0.0;      ///< age of the handed-over record: `now` - its arrival [s]
   bool backlog = false;  ///< the poll stopped at `max_datagrams_per_poll` with data queued
 };
 
@@ -111,7 +114,8 @@ class NetFtClient {
   Status bias();
 
   /// \brief Drains the socket and hands over a sample (see the file comment).
-  /// \param[in] now the caller's monotonic time [s] (e.g. `monotonic_seconds()`)
+  /// \param[in] now the caller's time [s], a clock that runs at the rate of real time
+  ///                (e.g. `monotonic_seconds()`); the sample's stamp is on this clock
   /// \return the cycle's sample and counters
   /// \note Real-time: noexcept, no allocation, bounded by `max_datagrams_per_poll`.
   NetFtCycle poll(double now) noexcept;

@@ -8,6 +8,8 @@
 
 #include <forcesense/core/units.hpp>
 
+#include "common/http.hpp"
+
 namespace forcesense::hardware::netft {
 
 namespace {
@@ -193,6 +195,33 @@ Expected<NetFtConfig> parse_netft_config(std::string_view xml) {
   return c;
 }
 
+std::optional<int> active_configuration(std::string_view xml) {
+  const auto text = element(xml, "setcfgsel");
+  if (!text) {
+    return std::nullopt;
+  }
+  int v = 0;
+  const auto [end, ec] = std::from_chars(text->data(), text->data() + text->size(), v);
+  if (text->empty() || ec != std::errc{} || end != text->data() + text->size() || v < 0) {
+    return std::nullopt;
+  }
+  return v;
+}
+
+Expected<NetFtConfig> fetch_netft_config(const SocketAddress& http, double timeout) {
+  auto page = http_get(http, "/netftapi2.xml", timeout);
+  if (!page) {
+    return page.error();
+  }
+  if (const auto index = active_configuration(*page)) {
+    page = http_get(http, "/netftapi2.xml?index=" + std::to_string(*index), timeout);
+    if (!page) {
+      return page.error();
+    }
+  }
+  return parse_netft_config(*page);
+}
+
 std::string make_netft_config_xml(double counts_per_force,
                                   double counts_per_torque,
                                   std::string_view force_unit,
@@ -212,7 +241,7 @@ std::string make_netft_config_xml(double counts_per_force,
          "</cfgcpf>\n<cfgcpt>" + num(counts_per_torque) + "</cfgcpt>\n<scfgfu>" +
          std::string(force_unit) + "</scfgfu>\n<scfgtu>" + std::string(torque_unit) +
          "</scfgtu>\n<cfgmr>" + mr + "</cfgmr>\n<comrdtrate>" + num(rdt_rate) +
-         "</comrdtrate>\n<runstat>0x00000000</runstat>\n</netft>\n";
+         "</comrdtrate>\n<runstat>0x00000000</runstat>\n<setcfgsel>0</setcfgsel>\n</netft>\n";
 }
 
 }  // namespace forcesense::hardware::netft

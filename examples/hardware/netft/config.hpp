@@ -12,11 +12,14 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <string>
 #include <string_view>
 
 #include <forcesense/core/status.hpp>
 #include <forcesense/sensors/six_axis.hpp>
+
+#include "common/udp.hpp"
 
 namespace forcesense::hardware::netft {
 
@@ -47,6 +50,19 @@ Expected<double> torque_unit_in_newton_metre(std::string_view unit);
 /// \return the configuration in SI, or `parse_error` naming the missing or bad element
 ///         (`out_of_range` for a rating or scale that is not > 0)
 Expected<NetFtConfig> parse_netft_config(std::string_view xml);
+
+/// \brief The active configuration's index (`setcfgsel`), when the page has one.
+/// \param[in] xml the page
+/// \return the index, or nullopt when the element is absent or not a whole number >= 0
+std::optional<int> active_configuration(std::string_view xml);
+
+/// \brief Reads the sensor's active configuration over HTTP, as ATI's Java demo does: GET
+/// /netftapi2.xml, and when it names an active configuration (`setcfgsel`), GET
+/// /netftapi2.xml?index=<that> and parse it (wshackle/atinetft_proxy, ConfigurationReader.java).
+/// \param[in] http    the sensor's HTTP address (port 80 on a real sensor)
+/// \param[in] timeout time limit per request [s]
+/// \return the configuration, or the HTTP or parse error
+Expected<NetFtConfig> fetch_netft_config(const SocketAddress& http, double timeout);
 
 /// \brief Writes a minimal `netftapi2.xml` page with the elements `parse_netft_config` reads
 /// (the loopback simulator serves it).
