@@ -73,6 +73,7 @@ TEST_CASE("the client sends start, bias and stop requests byte for byte",
           "[hardware][netft][client]") {
   FakeSensor sensor;
   auto client = make_client(sensor.address);
+  CHECK(client.local_address()->is_loopback());  // a loopback sensor is answered from loopback
   REQUIRE(client.start_streaming(0x00012345U));
   REQUIRE(client.bias());
   REQUIRE(client.stop_streaming());

@@ -101,7 +101,7 @@ Expected<std::string> http_get(const SocketAddress& server,
   }
   std::string request = "GET ";
   request += path;
-  request += " HTTP/1.0\r\nConnection: close\r\n\r\n";
+  request += " HTTP/1.0\r\nHost: " + server.to_string() + "\r\nConnection: close\r\n\r\n";
   if (!send_all(fd.get(), request, deadline)) {
     return make_error(Errc::io_error, where + ": could not send the request");
   }

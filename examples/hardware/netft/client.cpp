@@ -24,8 +24,14 @@ Expected<NetFtClient> NetFtClient::open(const NetFtClientOptions& options) {
   if (!guard) {
     return guard.error();
   }
-  auto socket =
-      UdpSocket::bind(SocketAddress::any_like(options.sensor), options.receive_buffer_bytes);
+  // A sensor on loopback (the simulator) is answered from loopback only; a real one from any
+  // interface, since the route decides which one reaches it.
+  SocketAddress local = SocketAddress::any_like(options.sensor);
+  if (options.sensor.is_loopback()) {
+    local = options.sensor.family() == AF_INET6 ? *SocketAddress::parse("::1", 0)
+                                                : SocketAddress::loopback_v4(0);
+  }
+  auto socket = UdpSocket::bind(local, options.receive_buffer_bytes);
   if (!socket) {
     return socket.error();
   }

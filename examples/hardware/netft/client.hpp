@@ -92,7 +92,8 @@ struct NetFtTotals {
 /// Invariant: the socket is open and bound; counts scales are > 0.
 class NetFtClient {
  public:
-  /// \brief Opens a UDP socket (wildcard address of the sensor's family, ephemeral port).
+  /// \brief Opens a UDP socket on an ephemeral port: on loopback for a loopback sensor, else on
+  /// the wildcard address of the sensor's family.
   /// \param[in] options sensor address and scaling
   /// \return the client, or `invalid_argument` / `io_error` with the reason
   static Expected<NetFtClient> open(const NetFtClientOptions& options);
