@@ -39,6 +39,16 @@ foreach(area IN LISTS children)
   endif()
 endforeach()
 
+# The serial and CAN bindings (examples/hardware/bus) are tested here even when the examples are
+# off; their CMakeLists.txt guards against being added twice.
+if(NOT TARGET forcesense_hardware_bus)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/examples/hardware/bus ${CMAKE_CURRENT_BINARY_DIR}/hardware_bus)
+endif()
+if(TARGET forcesense_hardware_tests AND TARGET forcesense_hardware_bus)
+  # util: openpty, for the fake Barrett hand on a pseudo-terminal.
+  target_link_libraries(forcesense_hardware_tests PRIVATE forcesense_hardware_bus util)
+endif()
+
 # The one copy of the fits that the world and sensors tests link to (support/compiled_fits.hpp).
 # Not in the real-time binary: its Eigen is compiled with EIGEN_RUNTIME_NO_MALLOC, this one not.
 add_library(forcesense_test_fits STATIC support/compiled_fits.cpp)
