@@ -4,7 +4,7 @@
 if(TARGET forcesense_hardware_bus)
   return()
 endif()
-add_library(forcesense_hardware_bus STATIC barrett_bh8.cpp)
+add_library(forcesense_hardware_bus STATIC barrett_bh8.cpp schunk_m5.cpp)
 target_include_directories(forcesense_hardware_bus PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_features(forcesense_hardware_bus PUBLIC cxx_std_20)
 target_link_libraries(forcesense_hardware_bus PUBLIC forcesense::forcesense)
