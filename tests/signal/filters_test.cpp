@@ -7,6 +7,7 @@
 // components alternate in sign (1, -2, 3, -4, ...): the expected output for a scalar sequence
 // v_1, v_2, ... computed by hand is then `mean(v) * c_T` (or `median(v) * c_T`, since negating a
 // component reverses its order and keeps its median).
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -116,11 +117,21 @@ T with_bad(double v, double bad, Eigen::Index component) {
   return from_comps<T>(c);
 }
 
+// A plain loop, not `(a - v * c).cwiseAbs().maxCoeff()`: for T = double the vectors have one
+// element, and GCC 12 at -O3 (CMake's Release flags) inlines Eigen's vectorised reduction, keeps
+// its two-element SSE load on a branch that the run-time size check makes dead, and reports
+// `-Wmaybe-uninitialized` in emmintrin.h for it (a false positive of GCC's middle end on dead
+// vectorised code, of the kind reported in Eigen issue 2506 / GCC bug 106247).
 template <class T>
 void check_value(const T& actual, double v, double tol) {
   const Eigen::VectorXd a = comps(actual);
+  const Eigen::VectorXd c = coefficients<T>();
   REQUIRE(a.allFinite());
-  CHECK_THAT((a - v * coefficients<T>()).cwiseAbs().maxCoeff(), WithinAbs(0.0, tol));
+  double worst = 0.0;
+  for (Eigen::Index k = 0; k < a.size(); ++k) {
+    worst = std::max(worst, std::abs(a(k) - v * c(k)));
+  }
+  CHECK_THAT(worst, WithinAbs(0.0, tol));
 }
 
 template <class T>
