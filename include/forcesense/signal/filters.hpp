@@ -40,6 +40,7 @@
 #include <limits>
 #include <numbers>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -59,21 +60,25 @@ concept FilterSample = detail::FilterSample<T>;
 /// \brief Mean of each block of N samples: one output per N inputs (the thesis' 10-sample
 /// averaging, shared/data/thesis/rrc_collision_demo.md; averaging filter of section 5.2.4).
 ///
-/// Samples are summed with a compensated (double-double) sum, so the block mean is the exact mean
-/// rounded about twice, whatever the magnitudes in the block.
+/// Accuracy: every `ok` block mean is within 4 ulp of the exact mean of its N samples, for every
+/// finite input. Samples are summed with the compensated (double-double) sum of `RunningAverage`
+/// and kept in the block; when that sum's own error bound says it may be off by more than half an
+/// ulp (samples of very different magnitudes in one block), the block is re-summed exactly
+/// (O(N), no allocation) before the mean is taken.
 ///
 /// Failure behaviour: a block that received a NaN/Inf sample or a `push_fault()` completes with
 /// status `fault` and the previous ok value; the bad sample is not summed. The next block starts
 /// clean, so it is `ok` if all its samples are valid. A block whose mean overflows is `fault` too.
 ///
-/// Invariant: `filled_ < N` samples of the current block have been pushed; `sum_` holds the
-/// valid ones among them; `block_bad_` is true when at least one of them was bad; `out_` holds the
-/// output of the last completed block (`warming_up` before the first).
-/// \tparam T sample type (`FilterSample`)
-/// \tparam N block length [samples], at least 1
+/// Invariant: `filled_ < N` samples of the current block have been pushed; `block_` holds the
+/// first `valid_` slots' worth of valid ones among them and `sum_` their compensated sum;
+/// `block_bad_` is true when at least one of them was bad; `out_` holds the output of the last
+/// completed block (`warming_up` before the first). \tparam T sample type (`FilterSample`) \tparam
+/// N block length [samples], at least 1 and below 2^31
 template <FilterSample T, std::size_t N>
 class BlockAverage {
-  static_assert(N >= 1, "BlockAverage needs a block of at least one sample");
+  static_assert(N >= 1 && N < (std::size_t{1} << 31),
+                "BlockAverage needs a block of 1 to 2^31 - 1 samples");
 
  public:
   /// \brief Block length [samples].
@@ -85,6 +90,7 @@ class BlockAverage {
   /// \note Real-time: noexcept, no allocation.
   std::optional<Filtered<T>> push(const T& x) noexcept {
     if (detail::SampleTraits<T>::all_finite(x)) {
+      block_[valid_++] = x;
       sum_.add(x);
     } else {
       block_bad_ = true;
@@ -117,6 +123,9 @@ class BlockAverage {
     if (++filled_ < N) {
       return std::nullopt;
     }
+    if (!block_bad_ && !sum_.trusted()) {
+      sum_.assign_exact(std::span<const T>(block_.data(), valid_));
+    }
     const T mean = detail::SampleTraits<T>::scale(sum_.value(), inv_n);
     const bool bad = block_bad_ || !detail::SampleTraits<T>::all_finite(mean);
     restart_block();
@@ -126,12 +135,15 @@ class BlockAverage {
   void restart_block() noexcept {
     sum_.clear();
     filled_ = 0;
+    valid_ = 0;
     block_bad_ = false;
   }
 
   static constexpr double inv_n = 1.0 / static_cast<double>(N);
+  std::array<T, N> block_{};
   detail::CompensatedSum<T> sum_{};
   std::size_t filled_ = 0;
+  std::size_t valid_ = 0;
   bool block_bad_ = false;
   detail::OutputLatch<T> out_{};
 };
@@ -139,27 +151,37 @@ class BlockAverage {
 /// \brief Mean of the last N samples, one output per input, in O(1) per sample (the thesis'
 /// running sum; averaging filter of section 5.2.4).
 ///
-/// No drift: the running sum adds the new sample and removes the oldest with Knuth's TwoSum and
-/// folds the rounding errors back into a double-double pair (hi + lo) after every operation.
-/// The pair then tracks the exact window sum to about `eps^2 * |sum|` per operation instead of
-/// the `eps * |sum|` per operation that makes a plain running sum random-walk away from the
-/// window mean; over 1e8 samples the output stays within a few ulp of the exact mean (test
-/// "[drift]"). TwoSum was chosen over Neumaier's compensation because it has no branch on
-/// magnitudes, so it works element-wise on vectors with plain vector arithmetic, and over periodic
-/// re-summation of the window because its cost per sample is constant (no O(N) sample every
-/// period) and it has no drift to reset between re-summations.
+/// Accuracy: every `ok` output is within 4 ulp of the exact mean of the N samples in the window,
+/// for every finite input (samples of any magnitudes and signs, cancelling or not), for ever.
+///
+/// How: the running sum adds the new sample and removes the oldest with Knuth's TwoSum and folds
+/// the rounding errors back into a double-double pair (hi + lo) after every operation (branch-free,
+/// so it is element-wise plain vector arithmetic). Each operation rounds once, and the pair keeps
+/// a bound on what those roundings may have lost (detail::CompensatedSum). For samples of similar
+/// magnitude that bound stays near `eps^2 * |sum|` per operation, far below an ulp of the mean,
+/// and the cost per sample is constant. When samples of very different magnitudes pass through
+/// the window (1e40 then 1e20, then unit-size data), a double-double cannot hold their residue and
+/// the bound exceeds half an ulp of the sum; the output step then re-sums the N stored samples
+/// exactly (detail::ExactSum, a fixed-size superaccumulator: O(N) per component, no allocation)
+/// and continues from that exact sum. Normal data never takes that path; an input built to make
+/// every sample take it costs O(N) per sample, still bounded and allocation-free.
 ///
 /// Failure behaviour: a NaN/Inf sample or `push_fault()` empties the window and makes the output
 /// `fault` (value held) until N valid samples have been pushed since the bad one; the bad sample
-/// never enters the sum. An overflowing mean is treated the same way.
+/// never enters the sum. A window whose exact sum exceeds the double range (for example ten
+/// samples of 1e308, although their mean is representable) is treated the same way; a partial sum
+/// that overflows while the window's own sum is in range is recovered by the exact re-sum.
 ///
 /// Invariant: `window_` holds the valid samples pushed since the last bad sample or reset (at
 /// most the last N); `sum_` is their compensated sum; the output is `ok` exactly when the window
-/// is full, and then it is `sum_ / N`.
+/// is full, and then it is `sum_ / N` with `sum_` trusted (re-summed first when it was not).
 /// \tparam T sample type (`FilterSample`)
-/// \tparam N window length [samples], at least 1
+/// \tparam N window length [samples], at least 1 and below 2^31
 template <FilterSample T, std::size_t N>
 class RunningAverage {
+  static_assert(N >= 1 && N < (std::size_t{1} << 31),
+                "RunningAverage needs a window of 1 to 2^31 - 1 samples");
+
  public:
   /// \brief Window length [samples].
   static constexpr std::size_t window_size = N;
@@ -168,7 +190,8 @@ class RunningAverage {
   /// \param[in] x sample, any unit and frame (kept as is)
   /// \return the mean (`ok`), or the held value with `warming_up` (fewer than N samples since
   /// construction or reset) or `fault` (fewer than N valid samples since a bad one)
-  /// \note Real-time: noexcept, no allocation, O(1).
+  /// \note Real-time: noexcept, no allocation; O(1), or O(N) on the samples that re-sum the
+  /// window (see the class comment).
   Filtered<T> push(const T& x) noexcept {
     if (!detail::SampleTraits<T>::all_finite(x)) {
       return push_fault();
@@ -180,6 +203,9 @@ class RunningAverage {
     sum_.add(x);
     if (!window_.full()) {
       return out_.pending();
+    }
+    if (!sum_.trusted()) {
+      sum_.assign_exact(window_.slots());
     }
     const T mean = detail::SampleTraits<T>::scale(sum_.value(), inv_n);
     if (!detail::SampleTraits<T>::all_finite(mean)) {

@@ -20,8 +20,10 @@
 namespace forcesense::detail {
 
 /// Element-wise arithmetic on a sample: `zero`, `add`, `sub`, `scale` by a double, `all_finite`,
-/// and component access (`dim` components, read with `get`, written with `set`) for the
-/// component-wise median. Undefined for types that are not samples.
+/// `abs` (per component), `all_at_most(a, b)` (true when every component of `a` is <= the same
+/// component of `b`, so false when one is NaN), and component access (`dim` components, read with
+/// `get`, written with `set`) for the component-wise median. Undefined for types that are not
+/// samples.
 template <class T>
 struct SampleTraits;
 
@@ -38,6 +40,10 @@ struct SampleTraits<double> {
   static double scale(double a, double s) noexcept { return a * s; }
 
   static bool all_finite(double a) noexcept { return std::isfinite(a); }
+
+  static double abs(double a) noexcept { return std::fabs(a); }
+
+  static bool all_at_most(double a, double b) noexcept { return a <= b; }
 
   static double get(double a, std::size_t /*i*/) noexcept { return a; }
 
@@ -63,6 +69,12 @@ struct SampleTraits<Eigen::Matrix<double, Rows, Cols, Options, MaxRows, MaxCols>
 
   static bool all_finite(const Type& a) noexcept { return a.allFinite(); }
 
+  static Type abs(const Type& a) noexcept { return a.cwiseAbs(); }
+
+  static bool all_at_most(const Type& a, const Type& b) noexcept {
+    return (a.array() <= b.array()).all();
+  }
+
   static double get(const Type& a, std::size_t i) noexcept {
     return a.coeff(static_cast<Eigen::Index>(i));
   }
@@ -87,6 +99,15 @@ struct SampleTraits<Wrench> {
 
   static bool all_finite(const Wrench& a) noexcept { return a.all_finite(); }
 
+  static Wrench abs(const Wrench& a) noexcept {
+    return Wrench{a.force.cwiseAbs(), a.torque.cwiseAbs()};
+  }
+
+  static bool all_at_most(const Wrench& a, const Wrench& b) noexcept {
+    return (a.force.array() <= b.force.array()).all() &&
+           (a.torque.array() <= b.torque.array()).all();
+  }
+
   static double get(const Wrench& a, std::size_t i) noexcept {
     return i < 3 ? a.force.coeff(static_cast<Eigen::Index>(i))
                  : a.torque.coeff(static_cast<Eigen::Index>(i - 3));
@@ -110,6 +131,8 @@ concept FilterSample = std::copyable<T> && requires(const T& a, T& m, double s, 
   { SampleTraits<T>::sub(a, a) } -> std::same_as<T>;
   { SampleTraits<T>::scale(a, s) } -> std::same_as<T>;
   { SampleTraits<T>::all_finite(a) } -> std::same_as<bool>;
+  { SampleTraits<T>::abs(a) } -> std::same_as<T>;
+  { SampleTraits<T>::all_at_most(a, a) } -> std::same_as<bool>;
   { SampleTraits<T>::get(a, i) } -> std::same_as<double>;
   SampleTraits<T>::set(m, i, s);
   requires noexcept(SampleTraits<T>::zero());
@@ -117,6 +140,8 @@ concept FilterSample = std::copyable<T> && requires(const T& a, T& m, double s, 
   requires noexcept(SampleTraits<T>::sub(a, a));
   requires noexcept(SampleTraits<T>::scale(a, s));
   requires noexcept(SampleTraits<T>::all_finite(a));
+  requires noexcept(SampleTraits<T>::abs(a));
+  requires noexcept(SampleTraits<T>::all_at_most(a, a));
   requires noexcept(SampleTraits<T>::get(a, i));
   requires noexcept(SampleTraits<T>::set(m, i, s));
 };
