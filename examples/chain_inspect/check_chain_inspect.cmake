@@ -1,10 +1,34 @@
 # Runs chain_inspect and checks its result (used by this example's CTest tests).
-#   -DEXE=<chain_inspect> -DARGS=<arguments separated by |> -DMODE=json|error [-DEXPECT=<text>]
+#   -DEXE=<chain_inspect> -DARGS=<arguments separated by |> -DMODE=json|error|warn
+#   [-DEXPECT=<text>] [-DEMPTY_LAST=ON]
 # json:  exit code 0 and stdout is JSON with robot, q_rad (dof), flange_pose (4x4, last row
-#        0 0 0 1), jacobian (6 x dof) and gravity_torque_nm (dof).
+#        0 0 0 1), jacobian (6 x dof) and gravity_torque_nm (dof), and no inf or nan in it.
 # error: exit code exactly 2 and stderr is one line that contains EXPECT.
+# warn:  exit code 0, output on stdout, and stderr is one line that contains EXPECT.
+# EMPTY_LAST appends one empty argument (a CMake list cannot carry one).
 string(REPLACE "|" ";" args "${ARGS}")
-execute_process(COMMAND "${EXE}" ${args} RESULT_VARIABLE code OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(EMPTY_LAST)
+  execute_process(COMMAND "${EXE}" ${args} "" RESULT_VARIABLE code OUTPUT_VARIABLE out
+                  ERROR_VARIABLE err)
+else()
+  execute_process(COMMAND "${EXE}" ${args} RESULT_VARIABLE code OUTPUT_VARIABLE out
+                  ERROR_VARIABLE err)
+endif()
+
+if(MODE STREQUAL "warn")
+  if(NOT code STREQUAL "0" OR out STREQUAL "")
+    message(FATAL_ERROR "expected exit code 0 and output, got '${code}'\nstdout: ${out}\nstderr: ${err}")
+  endif()
+  string(STRIP "${err}" line)
+  if(line STREQUAL "" OR line MATCHES "\n")
+    message(FATAL_ERROR "expected one warning line on stderr, got:\n${err}")
+  endif()
+  string(FIND "${line}" "${EXPECT}" at)
+  if(at EQUAL -1)
+    message(FATAL_ERROR "stderr does not name the problem ('${EXPECT}'): ${line}")
+  endif()
+  return()
+endif()
 
 if(MODE STREQUAL "error")
   if(NOT code STREQUAL "2")
@@ -23,6 +47,10 @@ endif()
 
 if(NOT code STREQUAL "0")
   message(FATAL_ERROR "expected exit code 0, got '${code}'\nstderr: ${err}")
+endif()
+string(TOLOWER "${out}" lower)
+if(lower MATCHES "inf|nan")
+  message(FATAL_ERROR "JSON output holds inf or nan:\n${out}")
 endif()
 function(json_get out_var)
   string(JSON value ERROR_VARIABLE error ${ARGN})

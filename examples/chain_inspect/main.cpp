@@ -5,11 +5,15 @@
 //
 // --gravity is given in the base frame [m/s^2]; without it the robot's documented mounting is
 // used. Gravity torques are the holding (actuator) torques, tau = g(q) of
-// M(q) qdd + C(q, qd) qd + g(q) = tau. Bad input (unknown robot or flag, wrong number of values,
-// something that is not a finite number) prints one line on stderr and exits with code 2.
+// M(q) qdd + C(q, qd) qd + g(q) = tau. Bad input (unknown robot or flag, a flag given twice, an
+// empty value, wrong number of values, something that is not a finite number, a joint angle
+// beyond one full turn, a result that is not finite) prints one line on stderr, with control
+// characters of echoed arguments escaped, and exits with code 2. A joint angle within one turn
+// but outside the robot's joint limits is computed, with one warning line per joint on stderr.
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -32,14 +36,51 @@ constexpr int usage_error = 2;
 
 constexpr const char* usage =
     "usage: chain_inspect --robot rrc_k1207i|schunk_lwa3|franka_panda --q-deg q1,q2,...\n"
-    "                     [--gravity gx,gy,gz] [--json]\n";
+    "                     [--gravity gx,gy,gz] [--json]\n"
+    "\n"
+    "  --q-deg    joint angles [deg], one per joint. An angle outside the robot's joint limits\n"
+    "             is computed (you may be inspecting a pose on purpose) with a warning on\n"
+    "             stderr; an angle beyond one full turn (|q| > 360 deg) is refused (exit 2):\n"
+    "             no joint of these robots turns that far, so it is a typo or radians/degrees\n"
+    "             mix-up, and a pose from it would look plausible and be wrong.\n"
+    "  --gravity  gravity in the base frame [m/s^2]; default: the robot's documented mounting.\n"
+    "  --json     machine-readable output on stdout (never NaN or Inf: a result that is not\n"
+    "             finite, e.g. torques overflowing for an absurd gravity, exits with code 2).\n"
+    "Each flag may be given once. Bad input: one line on stderr, exit code 2.\n";
+
+/// Largest joint angle accepted [deg]: one full turn (see the usage text).
+constexpr double max_abs_angle_deg = 360.0;
 
 struct Options {
   std::string robot;
-  std::string q_deg;    // comma-separated joint angles [deg], as typed
-  std::string gravity;  // comma-separated [m/s^2] in the base frame; empty: documented mounting
+  std::string q_deg;                   // comma-separated joint angles [deg], as typed
+  std::optional<std::string> gravity;  // comma-separated [m/s^2] in the base frame
   bool json = false;
 };
+
+/// `text` with control characters and DEL escaped (\n, \t, \r, \xHH), so that a message that
+/// echoes a user's argument stays on one line and shows what was typed.
+std::string printable(std::string_view text) {
+  std::string out;
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else if (u < 0x20 || u == 0x7f) {
+      constexpr const char* hex = "0123456789abcdef";
+      out += "\\x";
+      out += hex[u >> 4];
+      out += hex[u & 0xf];
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
 
 /// Splits "a,b,c" and parses every field as a finite double; `what` names the flag in messages.
 fs::Expected<std::vector<double>> parse_list(std::string_view text,
@@ -55,14 +96,14 @@ fs::Expected<std::vector<double>> parse_list(std::string_view text,
     const auto [end, ec] = std::from_chars(field.data(), field.data() + field.size(), v);
     if (ec == std::errc::result_out_of_range) {
       return fs::make_error(fs::Errc::out_of_range,
-                            std::string(what) + ": '" + std::string(field) + "' is out of range");
+                            std::string(what) + ": '" + printable(field) + "' is out of range");
     }
     if (field.empty() || ec != std::errc() || end != field.data() + field.size()) {
       return fs::make_error(fs::Errc::parse_error,
-                            std::string(what) + ": '" + std::string(field) + "' is not a number");
+                            std::string(what) + ": '" + printable(field) + "' is not a number");
     }
     if (!std::isfinite(v)) {
-      return fs::make_error(fs::Errc::not_finite, std::string(what) + ": '" + std::string(field) +
+      return fs::make_error(fs::Errc::not_finite, std::string(what) + ": '" + printable(field) +
                                                       "' is not finite (NaN or Inf)");
     }
     values.push_back(v);
@@ -81,25 +122,50 @@ fs::Expected<std::vector<double>> parse_list(std::string_view text,
 
 fs::Expected<Options> parse_options(int argc, char** argv) {
   Options o;
+  bool seen_robot = false;
+  bool seen_q = false;
+  bool seen_json = false;
+  const auto twice = [](std::string_view flag) {
+    return fs::make_error(fs::Errc::invalid_argument,
+                          std::string(flag) + " is given twice (each flag may be given once)");
+  };
   for (int i = 1; i < argc; ++i) {
     const std::string_view arg = argv[i];
     if (arg == "--json") {
+      if (seen_json) {
+        return twice(arg);
+      }
+      seen_json = true;
       o.json = true;
       continue;
     }
     if (arg != "--robot" && arg != "--q-deg" && arg != "--gravity") {
-      return fs::make_error(fs::Errc::invalid_argument,
-                            "unknown option '" + std::string(arg) + "'");
+      return fs::make_error(fs::Errc::invalid_argument, "unknown option '" + printable(arg) + "'");
     }
     if (i + 1 >= argc) {
       return fs::make_error(fs::Errc::invalid_argument, std::string(arg) + " needs a value");
     }
     const std::string value = argv[++i];
+    if (value.empty()) {
+      return fs::make_error(fs::Errc::invalid_argument,
+                            std::string(arg) + " has an empty value (leave the flag out instead)");
+    }
     if (arg == "--robot") {
+      if (seen_robot) {
+        return twice(arg);
+      }
+      seen_robot = true;
       o.robot = value;
     } else if (arg == "--q-deg") {
+      if (seen_q) {
+        return twice(arg);
+      }
+      seen_q = true;
       o.q_deg = value;
     } else {
+      if (o.gravity) {
+        return twice(arg);
+      }
       o.gravity = value;
     }
   }
@@ -156,9 +222,19 @@ int inspect(const Options& o) {
     std::fprintf(stderr, "chain_inspect: %s\n", q_deg.error().message.c_str());
     return usage_error;
   }
+  for (int i = 0; i < Arm::dof; ++i) {
+    const double a = (*q_deg)[static_cast<std::size_t>(i)];
+    if (!(std::abs(a) <= max_abs_angle_deg)) {
+      std::fprintf(stderr,
+                   "chain_inspect: --q-deg: joint %d at %.6g deg is beyond one full turn "
+                   "(|q| <= %g deg): not a joint angle of this robot\n",
+                   i + 1, a, max_abs_angle_deg);
+      return usage_error;
+    }
+  }
   fs::Vector3 g = Arm::gravity_base();
-  if (!o.gravity.empty()) {
-    const auto gv = parse_list(o.gravity, "--gravity", 3);
+  if (o.gravity) {
+    const auto gv = parse_list(*o.gravity, "--gravity", 3);
     if (!gv) {
       std::fprintf(stderr, "chain_inspect: %s\n", gv.error().message.c_str());
       return usage_error;
@@ -169,6 +245,14 @@ int inspect(const Options& o) {
   typename Arm::JointVector q;
   for (int i = 0; i < Arm::dof; ++i) {
     q(i) = fs::units::from_deg((*q_deg)[static_cast<std::size_t>(i)]);
+    const fs::JointLimits& lim = Robot::limits[static_cast<std::size_t>(i)];
+    if (q(i) < lim.lower || q(i) > lim.upper) {
+      std::fprintf(stderr,
+                   "chain_inspect: warning: joint %d at %.6g deg is outside the joint limits "
+                   "[%.6g, %.6g] deg of %s (computed anyway)\n",
+                   i + 1, (*q_deg)[static_cast<std::size_t>(i)], fs::units::to_deg(lim.lower),
+                   fs::units::to_deg(lim.upper), std::string(Robot::name).c_str());
+    }
   }
   fs::ChainState<Arm> state;  // mount and tool are identity: everything in base frame 0
   if (!state.update(q)) {
@@ -180,6 +264,17 @@ int inspect(const Options& o) {
   fs::jacobian(state, Arm::flange, fs::Vector3::Zero(), J, fs::Frame::base);
   typename Arm::JointVector tau;  // holding torques [N m]
   fs::gravity_torques(state, g, fs::Payload{}, tau);
+  if (!T_base_flange.matrix().allFinite() || !J.allFinite()) {
+    std::fprintf(stderr, "chain_inspect: the flange pose or Jacobian is not finite\n");
+    return usage_error;
+  }
+  if (!tau.allFinite()) {
+    std::fprintf(stderr,
+                 "chain_inspect: --gravity: the gravity torques overflow (not finite) for "
+                 "gravity (%.6g, %.6g, %.6g) m/s^2\n",
+                 g.x(), g.y(), g.z());
+    return usage_error;
+  }
 
   if (o.json) {
     std::printf("{\n  \"robot\": \"%s\",\n", std::string(Robot::name).c_str());
@@ -228,6 +323,6 @@ int main(int argc, char** argv) {
   }
   std::fprintf(stderr,
                "chain_inspect: unknown robot '%s' (rrc_k1207i, schunk_lwa3, franka_panda)\n",
-               robot.c_str());
+               printable(robot).c_str());
   return usage_error;
 }
