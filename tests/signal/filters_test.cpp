@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <string>
 
 #include <Eigen/Core>
 
@@ -492,6 +493,27 @@ TEST_CASE("LowPass refuses non-positive or non-finite or unusable parameters",
   CHECK(e.error().message.find("tau") != std::string::npos);
 }
 
+TEST_CASE("LowPass construction errors print readable numbers and the valid range",
+          "[signal][filters][low_pass]") {
+  // alpha = 1e-300 is a time constant of 1e300 samples, which std::to_string prints as 301 digits.
+  const auto a = LowPass<double>::from_alpha(1e-300);
+  REQUIRE_FALSE(a.has_value());
+  const std::string& ma = a.error().message;
+  CHECK(ma.find("1e+300 samples") != std::string::npos);
+  CHECK(ma.find("at most 1e9") != std::string::npos);
+  CHECK(ma.size() < 200);
+  const auto t = LowPass<double>::from_time_constant(1e300, 1e-3);
+  REQUIRE_FALSE(t.has_value());
+  CHECK(t.error().message.find("1e+303 samples") != std::string::npos);
+  CHECK(t.error().message.size() < 200);
+  const auto b = LowPass<double>::from_time_constant(-1e300, 1e-3);
+  REQUIRE_FALSE(b.has_value());
+  CHECK(b.error().message.find("got tau = -1e+300 s, dt = 0.001 s") != std::string::npos);
+  const auto c = LowPass<double>::from_cutoff(-1e300, 1e-3);
+  REQUIRE_FALSE(c.has_value());
+  CHECK(c.error().message.find("got -1e+300 Hz") != std::string::npos);
+}
+
 TEMPLATE_TEST_CASE("LowPass holds and flags a NaN or Inf and re-initialises from the next sample",
                    "[signal][filters][low_pass][nan]",
                    double,
@@ -753,6 +775,22 @@ TEST_CASE("the StaleGuard watchdog says stale when no sample arrived within max_
   g.reset();
   CHECK(g.is_stale(5.0));
   CHECK(g.check(0, 0.0).ok());  // after reset, a lower sequence number starts afresh
+}
+
+TEST_CASE("the StaleGuard watchdog says stale for a current time of -Inf or +Inf",
+          "[signal][filters][stale]") {
+  // now - last <= max_time_gap holds for now = -Inf, and for now = +Inf with the time check
+  // disabled (+Inf limit); a clock that reads Inf proves nothing fresh either way.
+  StaleGuard g = make_guard(0, 0.25);
+  g.check(1, 5.0);
+  CHECK(g.is_stale(-k_inf));
+  CHECK(g.is_stale(k_inf));
+  StaleGuard unlimited = *StaleGuard::make({});
+  unlimited.check(1, 5.0);
+  CHECK_FALSE(unlimited.is_stale(1e300));
+  CHECK(unlimited.is_stale(k_inf));
+  CHECK(unlimited.is_stale(-k_inf));
+  CHECK(unlimited.is_stale(k_nan));
 }
 
 TEST_CASE("StaleGuard refuses a non-positive or NaN time limit", "[signal][filters][stale]") {

@@ -61,21 +61,27 @@ enum class SampleFlag : std::uint32_t {
 
 /// \brief Status of one sample: flag bits plus the first component that failed a check.
 ///
-/// Invariant: `ok()` is false whenever `saturated`, `not_finite`, `device_fault` or `stale` is
-/// set; `monitor_latched` alone does not make a sample bad (ATI Net F/T: a latched threshold
-/// monitor is a user-configured event, not a transducer fault).
+/// Invariant: `ok()` is true only when every set bit is in `harmless_mask`. `monitor_latched`
+/// alone does not make a sample bad (ATI Net F/T: a latched threshold monitor is a
+/// user-configured event, not a transducer fault); `saturated`, `not_finite`, `device_fault`,
+/// `stale` and any bit that is not a `SampleFlag` (for example one set by a newer transport or
+/// corrupted in transit) make it bad: a bit this code does not know cannot be shown harmless.
 struct SensorStatus {
-  /// \brief Bits that make a sample unusable.
+  /// \brief The known bits that make a sample unusable.
   static constexpr std::uint32_t fault_mask = static_cast<std::uint32_t>(SampleFlag::saturated) |
                                               static_cast<std::uint32_t>(SampleFlag::not_finite) |
                                               static_cast<std::uint32_t>(SampleFlag::device_fault) |
                                               static_cast<std::uint32_t>(SampleFlag::stale);
 
+  /// \brief The only bits that may be set in an ok sample (informational flags).
+  static constexpr std::uint32_t harmless_mask =
+      static_cast<std::uint32_t>(SampleFlag::monitor_latched);
+
   std::uint32_t bits = 0;  ///< OR of `SampleFlag` values
   int component = -1;      ///< index of the first component found bad by a check; -1 if none
 
-  /// \brief True when no fault bit is set.
-  [[nodiscard]] constexpr bool ok() const noexcept { return (bits & fault_mask) == 0U; }
+  /// \brief True when no bit outside `harmless_mask` is set (no fault flag, no unknown bit).
+  [[nodiscard]] constexpr bool ok() const noexcept { return (bits & ~harmless_mask) == 0U; }
 
   /// \brief True when flag `f` is set.
   [[nodiscard]] constexpr bool has(SampleFlag f) const noexcept {

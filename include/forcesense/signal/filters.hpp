@@ -37,6 +37,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <optional>
@@ -51,6 +52,17 @@
 #include <forcesense/signal/sample_status.hpp>
 
 namespace forcesense {
+
+namespace detail {
+
+/// `v` for a message: at most 6 significant digits ("1e+303", not 304 digits), "nan", "inf".
+inline std::string readable(double v) {
+  std::array<char, 32> buf{};
+  std::snprintf(buf.data(), buf.size(), "%.6g", v);
+  return buf.data();
+}
+
+}  // namespace detail
 
 /// \brief A sample type the filters accept: `double`, a fixed-size `Eigen::Matrix<double, R, C>`
 /// or `Wrench`. Dynamic-size Eigen types are rejected (they would allocate per sample).
@@ -272,7 +284,7 @@ class LowPass {
       return make_error(Errc::invalid_argument,
                         "LowPass: time constant tau and sample period dt must be finite and > 0; "
                         "got tau = " +
-                            std::to_string(tau) + " s, dt = " + std::to_string(dt) + " s");
+                            detail::readable(tau) + " s, dt = " + detail::readable(dt) + " s");
     }
     return make(-std::expm1(-dt / tau), tau / dt);
   }
@@ -285,7 +297,7 @@ class LowPass {
     if (!(std::isfinite(f_c) && f_c > 0.0)) {
       return make_error(
           Errc::invalid_argument,
-          "LowPass: cutoff frequency must be finite and > 0; got " + std::to_string(f_c) + " Hz");
+          "LowPass: cutoff frequency must be finite and > 0; got " + detail::readable(f_c) + " Hz");
     }
     return from_time_constant(1.0 / (2.0 * std::numbers::pi * f_c), dt);
   }
@@ -297,7 +309,7 @@ class LowPass {
   static Expected<LowPass> from_alpha(double alpha) {
     if (!(alpha > 0.0 && alpha <= 1.0)) {
       return make_error(Errc::invalid_argument,
-                        "LowPass: alpha must be in (0, 1]; got " + std::to_string(alpha));
+                        "LowPass: alpha must be in (0, 1]; got " + detail::readable(alpha));
     }
     return make(alpha, -1.0 / std::log1p(-alpha));
   }
@@ -369,9 +381,10 @@ class LowPass {
   static Expected<LowPass> make(double alpha, double samples_per_tau) {
     if (!(samples_per_tau <= 1e9) || !(alpha > 0.0)) {
       return make_error(Errc::invalid_argument,
-                        "LowPass: time constant of " + std::to_string(samples_per_tau) +
-                            " samples (more than 1e9): the filter would never settle; use a "
-                            "shorter time constant or a longer sample period");
+                        "LowPass: time constant of " + detail::readable(samples_per_tau) +
+                            " samples (tau / dt; valid: at most 1e9): the filter would never "
+                            "settle; use a shorter time constant (alpha >= about 1e-9) or a "
+                            "longer sample period");
     }
     const double settle = std::max(1.0, std::ceil(samples_per_tau));
     return LowPass(alpha, static_cast<std::size_t>(settle));
@@ -555,7 +568,7 @@ class StaleGuard {
       return make_error(Errc::invalid_argument,
                         "StaleGuard: max_time_gap must be > 0 s (use +Inf to disable the time "
                         "check); got " +
-                            std::to_string(config.max_time_gap));
+                            detail::readable(config.max_time_gap) + " s");
     }
     return StaleGuard(config);
   }
@@ -594,12 +607,13 @@ class StaleGuard {
     return {reason == StaleReason::none ? SampleStatus::ok : SampleStatus::fault, reason, lost};
   }
 
-  /// \brief Watchdog: true when no sample has been accepted, or the newest accepted one is more
-  /// than `max_time_gap` older than `now` (or `now` is NaN). Call it when no sample arrived.
+  /// \brief Watchdog: true when no sample has been accepted, when `now` is not finite (NaN or
+  /// +-Inf: a broken clock proves nothing fresh), or when the newest accepted sample is more than
+  /// `max_time_gap` older than `now`. Call it when no sample arrived.
   /// \param[in] now current time on the samples' clock [s]
   /// \note Real-time: noexcept, no allocation.
   [[nodiscard]] bool is_stale(double now) const noexcept {
-    return !has_last_ || !(now - last_time_ <= config_.max_time_gap);
+    return !has_last_ || !std::isfinite(now) || !(now - last_time_ <= config_.max_time_gap);
   }
 
   /// \brief Sequence numbers lost since construction or `reset()` [samples].
