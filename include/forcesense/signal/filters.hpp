@@ -80,13 +80,15 @@ concept FilterSample = detail::FilterSample<T>;
 ///
 /// Failure behaviour: a block that received a NaN/Inf sample or a `push_fault()` completes with
 /// status `fault` and the previous ok value; the bad sample is not summed. The next block starts
-/// clean, so it is `ok` if all its samples are valid. A block whose mean overflows is `fault` too.
+/// clean, so it is `ok` if all its samples are valid. A block whose exact sum exceeds the double
+/// range is `fault` too.
 ///
-/// Invariant: `filled_ < N` samples of the current block have been pushed; `block_` holds the
-/// first `valid_` slots' worth of valid ones among them and `sum_` their compensated sum;
+/// Invariant: `filled_ < N` samples of the current block have been pushed; the first `valid_`
+/// slots of `block_` hold the valid ones among them and `sum_` is their compensated sum;
 /// `block_bad_` is true when at least one of them was bad; `out_` holds the output of the last
-/// completed block (`warming_up` before the first). \tparam T sample type (`FilterSample`) \tparam
-/// N block length [samples], at least 1 and below 2^31
+/// completed block (`warming_up` before the first).
+/// \tparam T sample type (`FilterSample`)
+/// \tparam N block length [samples], at least 1 and below 2^31
 template <FilterSample T, std::size_t N>
 class BlockAverage {
   static_assert(N >= 1 && N < (std::size_t{1} << 31),
