@@ -7,10 +7,12 @@
 // components alternate in sign (1, -2, 3, -4, ...): the expected output for a scalar sequence
 // v_1, v_2, ... computed by hand is then `mean(v) * c_T` (or `median(v) * c_T`, since negating a
 // component reverses its order and keeps its median).
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <string>
 
 #include <Eigen/Core>
 
@@ -116,11 +118,21 @@ T with_bad(double v, double bad, Eigen::Index component) {
   return from_comps<T>(c);
 }
 
+// A plain loop, not `(a - v * c).cwiseAbs().maxCoeff()`: for T = double the vectors have one
+// element, and GCC 12 at -O3 (CMake's Release flags) inlines Eigen's vectorised reduction, keeps
+// its two-element SSE load on a branch that the run-time size check makes dead, and reports
+// `-Wmaybe-uninitialized` in emmintrin.h for it (a false positive of GCC's middle end on dead
+// vectorised code, of the kind reported in Eigen issue 2506 / GCC bug 106247).
 template <class T>
 void check_value(const T& actual, double v, double tol) {
   const Eigen::VectorXd a = comps(actual);
+  const Eigen::VectorXd c = coefficients<T>();
   REQUIRE(a.allFinite());
-  CHECK_THAT((a - v * coefficients<T>()).cwiseAbs().maxCoeff(), WithinAbs(0.0, tol));
+  double worst = 0.0;
+  for (Eigen::Index k = 0; k < a.size(); ++k) {
+    worst = std::max(worst, std::abs(a(k) - v * c(k)));
+  }
+  CHECK_THAT(worst, WithinAbs(0.0, tol));
 }
 
 template <class T>
@@ -481,6 +493,27 @@ TEST_CASE("LowPass refuses non-positive or non-finite or unusable parameters",
   CHECK(e.error().message.find("tau") != std::string::npos);
 }
 
+TEST_CASE("LowPass construction errors print readable numbers and the valid range",
+          "[signal][filters][low_pass]") {
+  // alpha = 1e-300 is a time constant of 1e300 samples, which std::to_string prints as 301 digits.
+  const auto a = LowPass<double>::from_alpha(1e-300);
+  REQUIRE_FALSE(a.has_value());
+  const std::string& ma = a.error().message;
+  CHECK(ma.find("1e+300 samples") != std::string::npos);
+  CHECK(ma.find("at most 1e9") != std::string::npos);
+  CHECK(ma.size() < 200);
+  const auto t = LowPass<double>::from_time_constant(1e300, 1e-3);
+  REQUIRE_FALSE(t.has_value());
+  CHECK(t.error().message.find("1e+303 samples") != std::string::npos);
+  CHECK(t.error().message.size() < 200);
+  const auto b = LowPass<double>::from_time_constant(-1e300, 1e-3);
+  REQUIRE_FALSE(b.has_value());
+  CHECK(b.error().message.find("got tau = -1e+300 s, dt = 0.001 s") != std::string::npos);
+  const auto c = LowPass<double>::from_cutoff(-1e300, 1e-3);
+  REQUIRE_FALSE(c.has_value());
+  CHECK(c.error().message.find("got -1e+300 Hz") != std::string::npos);
+}
+
 TEMPLATE_TEST_CASE("LowPass holds and flags a NaN or Inf and re-initialises from the next sample",
                    "[signal][filters][low_pass][nan]",
                    double,
@@ -742,6 +775,22 @@ TEST_CASE("the StaleGuard watchdog says stale when no sample arrived within max_
   g.reset();
   CHECK(g.is_stale(5.0));
   CHECK(g.check(0, 0.0).ok());  // after reset, a lower sequence number starts afresh
+}
+
+TEST_CASE("the StaleGuard watchdog says stale for a current time of -Inf or +Inf",
+          "[signal][filters][stale]") {
+  // now - last <= max_time_gap holds for now = -Inf, and for now = +Inf with the time check
+  // disabled (+Inf limit); a clock that reads Inf proves nothing fresh either way.
+  StaleGuard g = make_guard(0, 0.25);
+  g.check(1, 5.0);
+  CHECK(g.is_stale(-k_inf));
+  CHECK(g.is_stale(k_inf));
+  StaleGuard unlimited = *StaleGuard::make({});
+  unlimited.check(1, 5.0);
+  CHECK_FALSE(unlimited.is_stale(1e300));
+  CHECK(unlimited.is_stale(k_inf));
+  CHECK(unlimited.is_stale(-k_inf));
+  CHECK(unlimited.is_stale(k_nan));
 }
 
 TEST_CASE("StaleGuard refuses a non-positive or NaN time limit", "[signal][filters][stale]") {
