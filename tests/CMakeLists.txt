@@ -34,7 +34,7 @@ endfunction()
 file(GLOB children RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}/*")
 foreach(area IN LISTS children)
   if(IS_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/${area}"
-     AND NOT area MATCHES "^(support|headers|realtime|cmake_consumer)$")
+     AND NOT area MATCHES "^(support|headers|realtime|cmake_consumer|include_check)$")
     forcesense_add_test_area(${area})
   endif()
 endforeach()
@@ -62,3 +62,18 @@ if(FORCESENSE_HEADER_CHECK)
   add_subdirectory(headers)
 endif()
 add_subdirectory(cmake_consumer)
+
+# Dependencies point down (cmake/check_includes.cmake), checked on the tree and, as a self-test,
+# on a fixture tree with three known breaches; every public header refuses -ffast-math.
+add_test(NAME include_direction
+         COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_includes.cmake)
+add_test(NAME include_direction_self_test
+         COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_SOURCE_DIR}/include_check/breach
+                 -P ${PROJECT_SOURCE_DIR}/cmake/check_includes.cmake)
+set_tests_properties(include_direction_self_test PROPERTIES
+                     PASS_REGULAR_EXPRESSION "include direction: 3 breach\\(es\\) in 4 headers")
+get_target_property(forcesense_eigen_dirs Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+add_test(NAME fast_math_refused
+         COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER} -DROOT=${PROJECT_SOURCE_DIR}
+                 "-DEIGEN=${forcesense_eigen_dirs}" -P ${PROJECT_SOURCE_DIR}/cmake/check_fast_math.cmake
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

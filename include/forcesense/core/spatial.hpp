@@ -15,6 +15,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <forcesense/config.hpp>
+
 namespace forcesense {
 
 using Vector3 = Eigen::Vector3d;

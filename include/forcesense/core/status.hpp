@@ -14,16 +14,7 @@
 #include <utility>
 #include <variant>
 
-/// \brief Precondition check that stays on in release builds; prints the place and aborts.
-/// Used only for programming errors (such as reading the value of an empty `Expected`), never
-/// for bad data, which is reported through return values.
-#define FORCESENSE_ASSERT(cond, msg)                                                        \
-  do {                                                                                      \
-    if (!(cond)) {                                                                          \
-      std::fprintf(stderr, "forcesense: %s:%d: %s (%s)\n", __FILE__, __LINE__, msg, #cond); \
-      std::abort();                                                                         \
-    }                                                                                       \
-  } while (false)
+#include <forcesense/config.hpp>
 
 namespace forcesense {
 

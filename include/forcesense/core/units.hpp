@@ -9,6 +9,8 @@
 
 #include <numbers>
 
+#include <forcesense/config.hpp>
+
 namespace forcesense::units {
 
 /// Standard acceleration of gravity [m/s²] (CGPM 1901, exact).

@@ -8,18 +8,7 @@
 #include <type_traits>
 #include <utility>
 
-#if defined(__FAST_MATH__)
-#error \
-    "forcesense must not be built with -ffast-math: it removes the NaN/Inf checks the fail-safe rules rely on"
-#endif
-
-/// Forces inlining of the per-link steps: GCC's early inliner otherwise leaves the unrolled
-/// lambdas as calls in larger callers, which costs a factor of two on a 7-joint update.
-#if defined(__GNUC__) || defined(__clang__)
-#define FORCESENSE_DETAIL_INLINE __attribute__((always_inline))
-#else
-#define FORCESENSE_DETAIL_INLINE
-#endif
+#include <forcesense/config.hpp>
 
 namespace forcesense::detail {
 

@@ -14,6 +14,8 @@
 #include <Eigen/Core>
 #include <Eigen/SVD>
 
+#include <forcesense/config.hpp>
+
 namespace forcesense::detail {
 
 /// Solution of min |A x - y| with diagnostics.

@@ -10,12 +10,8 @@
 
 #include <Eigen/Core>
 
+#include <forcesense/config.hpp>
 #include <forcesense/core/spatial.hpp>
-
-#if defined(__FAST_MATH__)
-#error \
-    "forcesense must not be built with -ffast-math: it removes the NaN/Inf checks the fail-safe rules rely on, and it reassociates the compensated sums of the filters"
-#endif
 
 namespace forcesense::detail {
 

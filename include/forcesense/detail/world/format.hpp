@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <string>
 
+#include <forcesense/config.hpp>
+
 namespace forcesense::detail {
 
 // A double in "%.3g" form, short enough for a message and exact enough to act on.

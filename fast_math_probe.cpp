@@ -1,0 +1,1 @@
+#include <forcesense/world/model.hpp>

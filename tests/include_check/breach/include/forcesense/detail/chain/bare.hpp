@@ -1,0 +1,2 @@
+// Fixture: a header that reaches no config.hpp (a breach).
+#pragma once
