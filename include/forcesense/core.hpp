@@ -1,7 +1,8 @@
 /// \file
-/// \brief Module header: units, spatial types, status.
+/// \brief Module header: units, spatial types, health of per-cycle outputs, status of setup code.
 #pragma once
 
+#include <forcesense/core/health.hpp>
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/core/status.hpp>
 #include <forcesense/core/units.hpp>
