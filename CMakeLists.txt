@@ -20,10 +20,32 @@ target_compile_features(forcesense INTERFACE cxx_std_20)
 target_link_libraries(forcesense INTERFACE Eigen3::Eigen)
 target_sources(forcesense INTERFACE FILE_SET HEADERS BASE_DIRS include FILES ${FORCESENSE_HEADERS})
 
+# Setup code (fits, calibration, identification) is header-only by default. forcesense::setup
+# compiles it once (src/*.cpp) for projects that call it from many translation units: linking it
+# defines FORCESENSE_COMPILED_SETUP for them, so the headers only declare those functions
+# (include/forcesense/config.hpp). Outside our own tree it is built only when something links it.
+option(FORCESENSE_BUILD_SETUP_LIBRARY "Build forcesense::setup, the setup code compiled once" ON)
+file(GLOB FORCESENSE_SETUP_SOURCES CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/src/*.cpp")
+if(FORCESENSE_BUILD_SETUP_LIBRARY AND FORCESENSE_SETUP_SOURCES)
+  if(FORCESENSE_IS_TOP)
+    add_library(forcesense_setup ${FORCESENSE_SETUP_SOURCES})
+  else()
+    add_library(forcesense_setup EXCLUDE_FROM_ALL ${FORCESENSE_SETUP_SOURCES})
+  endif()
+  add_library(forcesense::setup ALIAS forcesense_setup)
+  set_target_properties(forcesense_setup PROPERTIES EXPORT_NAME setup POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(forcesense_setup PUBLIC forcesense)
+  target_compile_definitions(forcesense_setup PRIVATE FORCESENSE_BUILDING_SETUP
+                             INTERFACE FORCESENSE_COMPILED_SETUP)
+endif()
+
 if(FORCESENSE_INSTALL)
   include(CMakePackageConfigHelpers)
   set(FORCESENSE_CONFIG_DIR ${CMAKE_INSTALL_DATADIR}/cmake/forcesense)
   install(TARGETS forcesense EXPORT forcesenseTargets FILE_SET HEADERS)
+  if(TARGET forcesense_setup)
+    install(TARGETS forcesense_setup EXPORT forcesenseTargets)
+  endif()
   install(EXPORT forcesenseTargets NAMESPACE forcesense:: DESTINATION ${FORCESENSE_CONFIG_DIR})
   configure_package_config_file(cmake/forcesenseConfig.cmake.in
     ${PROJECT_BINARY_DIR}/forcesenseConfig.cmake INSTALL_DESTINATION ${FORCESENSE_CONFIG_DIR})
@@ -39,6 +61,10 @@ if(FORCESENSE_BUILD_TESTS OR FORCESENSE_BUILD_BENCHMARKS OR FORCESENSE_BUILD_EXA
   include(cmake/forcesense_warnings.cmake)
   include(cmake/sanitizers.cmake)
   include(cmake/dependencies.cmake)
+  if(TARGET forcesense_setup)
+    forcesense_set_warnings(forcesense_setup)
+    forcesense_set_sanitizers(forcesense_setup)
+  endif()
 endif()
 
 if(FORCESENSE_BUILD_TESTS)

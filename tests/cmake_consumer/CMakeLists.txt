@@ -29,6 +29,29 @@ add_test(NAME "install: consumer through add_subdirectory"
                  --test-command ${CMAKE_CTEST_COMMAND} --output-on-failure)
 set_tests_properties("install: consumer through add_subdirectory" PROPERTIES LABELS install)
 
+# The same consumer with the setup code compiled once in forcesense::setup, both ways.
+if(TARGET forcesense_setup)
+  add_test(NAME "install: consumer of the compiled setup library through find_package"
+           COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test
+                   ${CMAKE_CURRENT_SOURCE_DIR}/project ${CMAKE_CURRENT_BINARY_DIR}/find_package_compiled
+                   ${generator_args} --build-noclean
+                   --build-options -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
+                                   -DFORCESENSE_CONSUMER_COMPILED=ON
+                   --test-command ${CMAKE_CTEST_COMMAND} --output-on-failure)
+  set_tests_properties("install: consumer of the compiled setup library through find_package"
+                       PROPERTIES FIXTURES_REQUIRED forcesense_installed LABELS install)
+  add_test(NAME "install: consumer of the compiled setup library through add_subdirectory"
+           COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test
+                   ${CMAKE_CURRENT_SOURCE_DIR}/project ${CMAKE_CURRENT_BINARY_DIR}/add_subdirectory_compiled
+                   ${generator_args} --build-noclean
+                   --build-options -DFORCESENSE_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+                                   -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
+                                   -DFORCESENSE_CONSUMER_COMPILED=ON
+                   --test-command ${CMAKE_CTEST_COMMAND} --output-on-failure)
+  set_tests_properties("install: consumer of the compiled setup library through add_subdirectory"
+                       PROPERTIES LABELS install)
+endif()
+
 add_test(NAME "docs: the README usage example is examples/quickstart/main.cpp"
          COMMAND ${CMAKE_COMMAND} -DREADME=${PROJECT_SOURCE_DIR}/README.md
                  -DEXAMPLE=${PROJECT_SOURCE_DIR}/examples/quickstart/main.cpp

@@ -1,5 +1,6 @@
 # A tiny user project. FORCESENSE_SOURCE_DIR set: consumes forcesense through add_subdirectory();
-# otherwise through find_package() against an installed prefix (CMAKE_PREFIX_PATH).
+# otherwise through find_package() against an installed prefix (CMAKE_PREFIX_PATH). With
+# FORCESENSE_CONSUMER_COMPILED it links the compiled setup library instead of the headers alone.
 cmake_minimum_required(VERSION 3.23)
 project(forcesense_consumer LANGUAGES CXX)
 
@@ -23,6 +24,11 @@ if(opts OR link_opts)
 endif()
 
 add_executable(consumer main.cpp)
-target_link_libraries(consumer PRIVATE forcesense::forcesense)
+# FORCESENSE_CONSUMER_COMPILED: the setup code comes compiled from forcesense::setup.
+if(FORCESENSE_CONSUMER_COMPILED)
+  target_link_libraries(consumer PRIVATE forcesense::setup)
+else()
+  target_link_libraries(consumer PRIVATE forcesense::forcesense)
+endif()
 enable_testing()
 add_test(NAME consumer COMMAND consumer)

@@ -1,4 +1,6 @@
-// Uses the umbrella header and a few core types; exits non-zero if anything is off.
+// Uses the umbrella header, a few core types and one setup function (a plane fit: header-only,
+// or from forcesense::setup when the consumer links it); exits non-zero if anything is off.
+#include <array>
 #include <cmath>
 #include <cstdio>
 
@@ -14,6 +16,15 @@ int main() {
   const double expected = fs::units::from_inlbf(1.0);
   if (std::abs(w_a.torque.y() - expected) > 1e-12) {
     std::printf("consumer: moment %.17g, expected %.17g\n", w_a.torque.y(), expected);
+    return 1;
+  }
+  const std::array<Eigen::Vector3d, 4> touches{
+      Eigen::Vector3d(0.0, 0.0, 0.5), Eigen::Vector3d(0.1, 0.0, 0.5),
+      Eigen::Vector3d(0.0, 0.1, 0.5), Eigen::Vector3d(0.1, 0.1, 0.5)};
+  const auto plane = fs::fit_plane(touches);
+  if (!plane || std::abs(std::abs(plane->normal.z()) - 1.0) > 1e-12 ||
+      std::abs(plane->point.z() - 0.5) > 1e-12) {
+    std::printf("consumer: plane fit failed\n");
     return 1;
   }
   std::printf("consumer: forcesense works (moment %.6f N m)\n", w_a.torque.y());
