@@ -29,14 +29,19 @@ add_test(NAME "install: consumer through add_subdirectory"
                  --test-command ${CMAKE_CTEST_COMMAND} --output-on-failure)
 set_tests_properties("install: consumer through add_subdirectory" PROPERTIES LABELS install)
 
-# The same consumer with the setup code compiled once in forcesense::setup, both ways.
+# The same consumer with the setup code compiled once in forcesense::setup, both ways. A
+# sanitized build's library needs the sanitizer runtimes at the consumer's link.
+set(sanitize_args "")
+if(FORCESENSE_SANITIZE)
+  set(sanitize_args "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined")
+endif()
 if(TARGET forcesense_setup)
   add_test(NAME "install: consumer of the compiled setup library through find_package"
            COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test
                    ${CMAKE_CURRENT_SOURCE_DIR}/project ${CMAKE_CURRENT_BINARY_DIR}/find_package_compiled
                    ${generator_args} --build-noclean
                    --build-options -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
-                                   -DFORCESENSE_CONSUMER_COMPILED=ON
+                                   -DFORCESENSE_CONSUMER_COMPILED=ON ${sanitize_args}
                    --test-command ${CMAKE_CTEST_COMMAND} --output-on-failure)
   set_tests_properties("install: consumer of the compiled setup library through find_package"
                        PROPERTIES FIXTURES_REQUIRED forcesense_installed LABELS install)
@@ -46,7 +51,7 @@ if(TARGET forcesense_setup)
                    ${generator_args} --build-noclean
                    --build-options -DFORCESENSE_SOURCE_DIR=${PROJECT_SOURCE_DIR}
                                    -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
-                                   -DFORCESENSE_CONSUMER_COMPILED=ON
+                                   -DFORCESENSE_CONSUMER_COMPILED=ON ${sanitize_args}
                    --test-command ${CMAKE_CTEST_COMMAND} --output-on-failure)
   set_tests_properties("install: consumer of the compiled setup library through add_subdirectory"
                        PROPERTIES LABELS install)
