@@ -4,4 +4,4 @@
 #pragma once
 
 #include <forcesense/signal/filters.hpp>
-#include <forcesense/signal/sample_status.hpp>
+#include <forcesense/signal/filtered.hpp>

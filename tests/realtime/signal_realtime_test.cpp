@@ -95,7 +95,7 @@ TEMPLATE_TEST_CASE("every filter's per-sample calls are noexcept",
   STATIC_REQUIRE(noexcept(s.output()));
   STATIC_REQUIRE(noexcept(s.reset()));
   STATIC_REQUIRE(noexcept(b.output().ok()));
-  STATIC_REQUIRE(noexcept(forcesense::to_string(forcesense::SampleStatus::ok)));
+  STATIC_REQUIRE(noexcept(forcesense::to_string(forcesense::Health::ok)));
 }
 
 TEST_CASE("the stale guard's per-sample calls are noexcept", "[realtime][signal][stale]") {
@@ -137,7 +137,7 @@ TEMPLATE_TEST_CASE("every filter runs thousands of samples without allocating",
   std::size_t reorders = 0;
   const auto tally = [&](const forcesense::Filtered<T>& out) {
     ok_count += out.ok() ? 1 : 0;
-    fault_count += out.status == forcesense::SampleStatus::fault ? 1 : 0;
+    fault_count += out.status == forcesense::Health::fault ? 1 : 0;
     checksum += first_component(out.value);
   };
 

@@ -26,8 +26,8 @@
 
 using forcesense::BlockAverage;
 using forcesense::Filtered;
+using forcesense::Health;
 using forcesense::RunningAverage;
-using forcesense::SampleStatus;
 using forcesense::Vector6;
 
 namespace {
@@ -113,7 +113,7 @@ double worst_running_error(const std::vector<double>& samples, std::size_t& ok_c
     }
     const Filtered<double> out = avg.push(x);
     if (window.size() < N) {
-      REQUIRE(out.status != SampleStatus::ok);
+      REQUIRE(out.status != Health::ok);
       continue;
     }
     Expansion s;
@@ -121,11 +121,11 @@ double worst_running_error(const std::vector<double>& samples, std::size_t& ok_c
       s = grow(s, w);
     }
     if (!std::isfinite(approximate(s))) {
-      REQUIRE(out.status == SampleStatus::fault);  // the filter emptied its window
+      REQUIRE(out.status == Health::fault);  // the filter emptied its window
       window.clear();
       continue;
     }
-    REQUIRE(out.status == SampleStatus::ok);
+    REQUIRE(out.status == Health::ok);
     worst = std::max(worst, error_in_ulp(out.value, window));
     ++ok_count;
   }
@@ -169,14 +169,14 @@ TEST_CASE("RunningAverage gives the exact mean of a window whose huge samples ca
     avg.push(x);
   }
   const Filtered<double> out = avg.push(-1e20);
-  CHECK(out.status == SampleStatus::ok);
+  CHECK(out.status == Health::ok);
   CHECK(out.value == 0.2);
   // And 1e300, 1, -1e300 gives 1/3 to the last bit, the sum being exactly 1.
   RunningAverage<double, 3> third;
   third.push(1e300);
   third.push(1.0);
   const Filtered<double> t = third.push(-1e300);
-  CHECK(t.status == SampleStatus::ok);
+  CHECK(t.status == Health::ok);
   CHECK(t.value == 1.0 / 3.0);
 }
 
@@ -188,14 +188,14 @@ TEST_CASE("RunningAverage recovers when a partial sum overflows but the window s
   RunningAverage<double, 3> avg;
   avg.push(-1.5e308);
   avg.push(1.5e308);
-  CHECK(avg.push(1.5e308).status == SampleStatus::ok);
+  CHECK(avg.push(1.5e308).status == Health::ok);
   const Filtered<double> out = avg.push(-1.5e308);
-  CHECK(out.status == SampleStatus::ok);
+  CHECK(out.status == Health::ok);
   CHECK(out.value == 1.5e308 / 3.0);
   // A window whose own sum overflows is a fault.
   RunningAverage<double, 2> big;
   big.push(1.5e308);
-  CHECK(big.push(1.5e308).status == SampleStatus::fault);
+  CHECK(big.push(1.5e308).status == Health::fault);
 }
 
 TEST_CASE("RunningAverage is within 4 ulp of the exact mean on random mixed magnitudes",
@@ -249,7 +249,7 @@ TEST_CASE("RunningAverage of Vector6 stays exact per component after huge sample
     if (i < 7) {
       continue;
     }
-    REQUIRE(out.status == SampleStatus::ok);
+    REQUIRE(out.status == Health::ok);
     for (Eigen::Index k = 0; k < 6; ++k) {
       worst = std::max(worst, error_in_ulp(out.value(k), windows[static_cast<std::size_t>(k)]));
     }
@@ -265,7 +265,7 @@ TEST_CASE("BlockAverage gives the exact mean of a block whose huge samples cance
   }
   const auto out = avg.push(-1e20);
   REQUIRE(out.has_value());
-  CHECK(out->status == SampleStatus::ok);
+  CHECK(out->status == Health::ok);
   CHECK(out->value == 0.2);
   // Random mixed-magnitude blocks of 7.
   std::mt19937_64 rng(4);
@@ -285,7 +285,7 @@ TEST_CASE("BlockAverage gives the exact mean of a block whose huge samples cance
       s = grow(s, w);
     }
     if (std::isfinite(approximate(s))) {
-      REQUIRE(b->status == SampleStatus::ok);
+      REQUIRE(b->status == Health::ok);
       worst = std::max(worst, error_in_ulp(b->value, current));
       ++checked;
     }

@@ -24,9 +24,9 @@
 using Catch::Matchers::WithinAbs;
 using forcesense::BlockAverage;
 using forcesense::Filtered;
+using forcesense::Health;
 using forcesense::LowPass;
 using forcesense::RunningAverage;
-using forcesense::SampleStatus;
 using forcesense::SpikeGuard;
 using forcesense::StaleGuard;
 using forcesense::StaleReason;
@@ -135,15 +135,25 @@ void check_value(const T& actual, double v, double tol) {
   CHECK_THAT(worst, WithinAbs(0.0, tol));
 }
 
+// The per-cycle failure rule: an output that is not ok is all NaN, whatever `v` says it held.
 template <class T>
-void check_output(const Filtered<T>& out, SampleStatus status, double v, double tol = 1e-12) {
+void check_nan(const T& actual) {
+  CHECK(comps(actual).array().isNaN().all());
+}
+
+template <class T>
+void check_output(const Filtered<T>& out, Health status, double v, double tol = 1e-12) {
   CHECK(out.status == status);
-  check_value(out.value, v, tol);
+  if (status == Health::ok) {
+    check_value(out.value, v, tol);
+  } else {
+    check_nan(out.value);
+  }
 }
 
 template <class T>
 void check_block(const std::optional<Filtered<T>>& out,
-                 SampleStatus status,
+                 Health status,
                  double v,
                  double tol = 1e-12) {
   REQUIRE(out.has_value());
@@ -202,22 +212,22 @@ TEMPLATE_TEST_CASE("BlockAverage gives one mean per block of N samples",
                    Wrench) {
   using T = TestType;
   BlockAverage<T, 4> avg;
-  CHECK(avg.output().status == SampleStatus::warming_up);
+  CHECK(avg.output().status == Health::warming_up);
   // Block 1: 1, 2, 3, 6 -> 12 / 4 = 3.
   CHECK_FALSE(avg.push(sample<T>(1.0)).has_value());
   CHECK_FALSE(avg.push(sample<T>(2.0)).has_value());
   CHECK_FALSE(avg.push(sample<T>(3.0)).has_value());
   CHECK(avg.filled() == 3);
-  CHECK(avg.output().status == SampleStatus::warming_up);
-  check_block(avg.push(sample<T>(6.0)), SampleStatus::ok, 3.0, 0.0);
+  CHECK(avg.output().status == Health::warming_up);
+  check_block(avg.push(sample<T>(6.0)), Health::ok, 3.0, 0.0);
   CHECK(avg.filled() == 0);
   // Block 2: 0.5, 0.25, -1, 2.25 -> 2 / 4 = 0.5; the output holds block 1 meanwhile.
   CHECK_FALSE(avg.push(sample<T>(0.5)).has_value());
   CHECK_FALSE(avg.push(sample<T>(0.25)).has_value());
   CHECK_FALSE(avg.push(sample<T>(-1.0)).has_value());
-  check_output(avg.output(), SampleStatus::ok, 3.0, 0.0);
-  check_block(avg.push(sample<T>(2.25)), SampleStatus::ok, 0.5, 0.0);
-  check_output(avg.output(), SampleStatus::ok, 0.5, 0.0);
+  check_output(avg.output(), Health::ok, 3.0, 0.0);
+  check_block(avg.push(sample<T>(2.25)), Health::ok, 0.5, 0.0);
+  check_output(avg.output(), Health::ok, 0.5, 0.0);
 }
 
 TEMPLATE_TEST_CASE("BlockAverage of 10 samples is the 10-sample data point of the thesis",
@@ -233,11 +243,11 @@ TEMPLATE_TEST_CASE("BlockAverage of 10 samples is the 10-sample data point of th
     out = avg.push(sample<T>(static_cast<double>(i)));
     CHECK(out.has_value() == (i == 10));
   }
-  check_block(out, SampleStatus::ok, 5.5);  // (1 + ... + 10) / 10
+  check_block(out, Health::ok, 5.5);  // (1 + ... + 10) / 10
   for (int i = 11; i <= 20; ++i) {
     out = avg.push(sample<T>(static_cast<double>(i)));
   }
-  check_block(out, SampleStatus::ok, 15.5);  // (11 + ... + 20) / 10
+  check_block(out, Health::ok, 15.5);  // (11 + ... + 20) / 10
 }
 
 TEST_CASE("BlockAverage sums a block exactly even across large cancellations",
@@ -250,7 +260,7 @@ TEST_CASE("BlockAverage sums a block exactly even across large cancellations",
   avg.push(-1e16);
   const auto out = avg.push(1.0);
   REQUIRE(out.has_value());
-  CHECK(out->status == SampleStatus::ok);
+  CHECK(out->status == Health::ok);
   CHECK(out->value == 0.5);
 }
 
@@ -268,19 +278,19 @@ TEMPLATE_TEST_CASE("BlockAverage flags the block that held a NaN or Inf and reco
   const bool bad_first = GENERATE(true, false);
   BlockAverage<T, 2> avg;
   avg.push(sample<T>(1.0));
-  check_block(avg.push(sample<T>(3.0)), SampleStatus::ok, 2.0);
-  // The block holding the bad sample is a fault; the value is the previous mean, and the bad
-  // sample did not enter the sum (the next block is exact).
+  check_block(avg.push(sample<T>(3.0)), Health::ok, 2.0);
+  // The block holding the bad sample is a fault (its value NaN), and the bad sample did not
+  // enter the sum (the next block is exact).
   if (bad_first) {
     avg.push(with_bad<T>(7.0, bad, component));
-    check_block(avg.push(sample<T>(5.0)), SampleStatus::fault, 2.0);
+    check_block(avg.push(sample<T>(5.0)), Health::fault, 2.0);
   } else {
     avg.push(sample<T>(5.0));
-    check_block(avg.push(with_bad<T>(7.0, bad, component)), SampleStatus::fault, 2.0);
+    check_block(avg.push(with_bad<T>(7.0, bad, component)), Health::fault, 2.0);
   }
-  check_output(avg.output(), SampleStatus::fault, 2.0);
+  check_output(avg.output(), Health::fault, 2.0);
   avg.push(sample<T>(4.0));
-  check_block(avg.push(sample<T>(6.0)), SampleStatus::ok, 5.0);
+  check_block(avg.push(sample<T>(6.0)), Health::ok, 5.0);
 }
 
 TEST_CASE("BlockAverage counts push_fault as a bad sample of its block",
@@ -290,15 +300,15 @@ TEST_CASE("BlockAverage counts push_fault as a bad sample of its block",
   avg.push_fault();
   const auto faulted = avg.push(sample<Wrench>(2.0));
   REQUIRE(faulted.has_value());
-  CHECK(faulted->status == SampleStatus::fault);
-  check_value(faulted->value, 0.0, 0.0);  // nothing ok yet: zero
+  CHECK(faulted->status == Health::fault);
+  check_nan(faulted->value);  // a fault: NaN
   avg.push(sample<Wrench>(1.0));
   avg.push(sample<Wrench>(2.0));
-  check_block(avg.push(sample<Wrench>(6.0)), SampleStatus::ok, 3.0);
+  check_block(avg.push(sample<Wrench>(6.0)), Health::ok, 3.0);
   avg.reset();
-  CHECK(avg.output().status == SampleStatus::warming_up);
+  CHECK(avg.output().status == Health::warming_up);
   CHECK(avg.filled() == 0);
-  check_value(avg.output().value, 0.0, 0.0);
+  check_nan(avg.output().value);
 }
 
 TEST_CASE("BlockAverage flags a block whose mean overflows", "[signal][filters][block_average]") {
@@ -307,8 +317,8 @@ TEST_CASE("BlockAverage flags a block whose mean overflows", "[signal][filters][
   avg.push(big);
   const auto out = avg.push(big);
   REQUIRE(out.has_value());
-  CHECK(out->status == SampleStatus::fault);
-  CHECK(std::isfinite(out->value));
+  CHECK(out->status == Health::fault);
+  CHECK(std::isnan(out->value));  // a fault is NaN, never the overflowed +Inf
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -324,17 +334,17 @@ TEMPLATE_TEST_CASE("RunningAverage gives the mean of the last N samples on every
                    Wrench) {
   using T = TestType;
   RunningAverage<T, 3> avg;
-  check_output(avg.push(sample<T>(3.0)), SampleStatus::warming_up, 0.0, 0.0);
-  check_output(avg.push(sample<T>(6.0)), SampleStatus::warming_up, 0.0, 0.0);
-  check_output(avg.push(sample<T>(9.0)), SampleStatus::ok, 6.0);    // (3 + 6 + 9) / 3
-  check_output(avg.push(sample<T>(12.0)), SampleStatus::ok, 9.0);   // (6 + 9 + 12) / 3
-  check_output(avg.push(sample<T>(0.0)), SampleStatus::ok, 7.0);    // (9 + 12 + 0) / 3
-  check_output(avg.push(sample<T>(-3.0)), SampleStatus::ok, 3.0);   // (12 + 0 - 3) / 3
-  check_output(avg.push(sample<T>(-3.0)), SampleStatus::ok, -2.0);  // (0 - 3 - 3) / 3
-  check_output(avg.output(), SampleStatus::ok, -2.0);
+  check_output(avg.push(sample<T>(3.0)), Health::warming_up, 0.0, 0.0);
+  check_output(avg.push(sample<T>(6.0)), Health::warming_up, 0.0, 0.0);
+  check_output(avg.push(sample<T>(9.0)), Health::ok, 6.0);    // (3 + 6 + 9) / 3
+  check_output(avg.push(sample<T>(12.0)), Health::ok, 9.0);   // (6 + 9 + 12) / 3
+  check_output(avg.push(sample<T>(0.0)), Health::ok, 7.0);    // (9 + 12 + 0) / 3
+  check_output(avg.push(sample<T>(-3.0)), Health::ok, 3.0);   // (12 + 0 - 3) / 3
+  check_output(avg.push(sample<T>(-3.0)), Health::ok, -2.0);  // (0 - 3 - 3) / 3
+  check_output(avg.output(), Health::ok, -2.0);
   avg.reset();
-  check_output(avg.output(), SampleStatus::warming_up, 0.0, 0.0);
-  check_output(avg.push(sample<T>(1.0)), SampleStatus::warming_up, 0.0, 0.0);
+  check_output(avg.output(), Health::warming_up, 0.0, 0.0);
+  check_output(avg.push(sample<T>(1.0)), Health::warming_up, 0.0, 0.0);
 }
 
 TEST_CASE("RunningAverage of one sample passes samples through",
@@ -353,7 +363,7 @@ TEST_CASE("RunningAverage forgets a huge sample exactly once it leaves the windo
   avg.push(1e16);
   avg.push(1.0);
   const Filtered<double> out = avg.push(1.0);
-  CHECK(out.status == SampleStatus::ok);
+  CHECK(out.status == Health::ok);
   CHECK(out.value == 1.0);
   CHECK(avg.push(1.0).value == 1.0);
 }
@@ -372,22 +382,22 @@ TEMPLATE_TEST_CASE("RunningAverage flags a fault until N valid samples follow a 
   RunningAverage<T, 3> avg;
   avg.push(sample<T>(1.0));
   avg.push(sample<T>(2.0));
-  check_output(avg.push(sample<T>(3.0)), SampleStatus::ok, 2.0);
-  check_output(avg.push(with_bad<T>(100.0, bad, component)), SampleStatus::fault, 2.0);
-  check_output(avg.push(sample<T>(4.0)), SampleStatus::fault, 2.0);
-  check_output(avg.push(sample<T>(5.0)), SampleStatus::fault, 2.0);
+  check_output(avg.push(sample<T>(3.0)), Health::ok, 2.0);
+  check_output(avg.push(with_bad<T>(100.0, bad, component)), Health::fault, 2.0);
+  check_output(avg.push(sample<T>(4.0)), Health::fault, 2.0);
+  check_output(avg.push(sample<T>(5.0)), Health::fault, 2.0);
   // The window holds 4, 5, 6 only: the bad sample never entered the sum.
-  check_output(avg.push(sample<T>(6.0)), SampleStatus::ok, 5.0);
-  check_output(avg.push(sample<T>(7.0)), SampleStatus::ok, 6.0);
+  check_output(avg.push(sample<T>(6.0)), Health::ok, 5.0);
+  check_output(avg.push(sample<T>(7.0)), Health::ok, 6.0);
 }
 
 TEST_CASE("RunningAverage reports a fault during warm-up as fault and not as warming_up",
           "[signal][filters][running_average][nan]") {
   RunningAverage<Vector6, 2> avg;
-  CHECK(avg.push(sample<Vector6>(1.0)).status == SampleStatus::warming_up);
-  CHECK(avg.push_fault().status == SampleStatus::fault);
-  CHECK(avg.push(sample<Vector6>(2.0)).status == SampleStatus::fault);
-  check_output(avg.push(sample<Vector6>(4.0)), SampleStatus::ok, 3.0);
+  CHECK(avg.push(sample<Vector6>(1.0)).status == Health::warming_up);
+  CHECK(avg.push_fault().status == Health::fault);
+  CHECK(avg.push(sample<Vector6>(2.0)).status == Health::fault);
+  check_output(avg.push(sample<Vector6>(4.0)), Health::ok, 3.0);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -406,15 +416,15 @@ TEMPLATE_TEST_CASE("LowPass with alpha 0.5 follows the hand-computed recursion",
   CHECK(lp.alpha() == 0.5);
   CHECK(lp.settle_samples() == 2);  // ceil(1 / ln 2) = ceil(1.44)
   // y = x_1 = 4 (initialised, not yet settled), then y += (x - y) / 2.
-  check_output(lp.push(sample<T>(4.0)), SampleStatus::warming_up, 0.0, 0.0);
-  check_output(lp.push(sample<T>(0.0)), SampleStatus::ok, 2.0, 0.0);
-  check_output(lp.push(sample<T>(2.0)), SampleStatus::ok, 2.0, 0.0);
-  check_output(lp.push(sample<T>(6.0)), SampleStatus::ok, 4.0, 0.0);
-  check_output(lp.push(sample<T>(-4.0)), SampleStatus::ok, 0.0, 0.0);
+  check_output(lp.push(sample<T>(4.0)), Health::warming_up, 0.0, 0.0);
+  check_output(lp.push(sample<T>(0.0)), Health::ok, 2.0, 0.0);
+  check_output(lp.push(sample<T>(2.0)), Health::ok, 2.0, 0.0);
+  check_output(lp.push(sample<T>(6.0)), Health::ok, 4.0, 0.0);
+  check_output(lp.push(sample<T>(-4.0)), Health::ok, 0.0, 0.0);
   lp.reset();
-  check_output(lp.output(), SampleStatus::warming_up, 0.0, 0.0);
-  check_output(lp.push(sample<T>(8.0)), SampleStatus::warming_up, 0.0, 0.0);
-  check_output(lp.push(sample<T>(8.0)), SampleStatus::ok, 8.0, 0.0);
+  check_output(lp.output(), Health::warming_up, 0.0, 0.0);
+  check_output(lp.push(sample<T>(8.0)), Health::warming_up, 0.0, 0.0);
+  check_output(lp.push(sample<T>(8.0)), Health::ok, 8.0, 0.0);
 }
 
 TEMPLATE_TEST_CASE("LowPass step response from rest is 1 - exp(-k dt / tau)",
@@ -433,11 +443,11 @@ TEMPLATE_TEST_CASE("LowPass step response from rest is 1 - exp(-k dt / tau)",
   CHECK(lp.settle_samples() == 5);
   // alpha = 1 - exp(-dt/tau), so y_k = 1 - (1 - alpha)^k = 1 - exp(-k dt / tau).
   CHECK_THAT(lp.alpha(), WithinAbs(1.0 - std::exp(-dt / tau), 1e-16));
-  check_output(lp.reset_to(sample<T>(0.0)), SampleStatus::ok, 0.0, 0.0);
+  check_output(lp.reset_to(sample<T>(0.0)), Health::ok, 0.0, 0.0);
   for (int k = 1; k <= 60; ++k) {
     const double t = k * dt;
     // Tolerance: each step rounds once (~1e-16 relative); 60 steps stay far below 1e-13.
-    check_output(lp.push(sample<T>(1.0)), SampleStatus::ok, 1.0 - std::exp(-t / tau), 1e-13);
+    check_output(lp.push(sample<T>(1.0)), Health::ok, 1.0 - std::exp(-t / tau), 1e-13);
   }
   // One time constant after the step, the output is 1 - 1/e of it.
   lp.reset_to(sample<T>(0.0));
@@ -445,7 +455,7 @@ TEMPLATE_TEST_CASE("LowPass step response from rest is 1 - exp(-k dt / tau)",
   for (int k = 1; k <= 5; ++k) {
     out = lp.push(sample<T>(2.0));
   }
-  check_output(out, SampleStatus::ok, 2.0 * (1.0 - std::exp(-1.0)), 1e-13);
+  check_output(out, Health::ok, 2.0 * (1.0 - std::exp(-1.0)), 1e-13);
 }
 
 TEST_CASE("LowPass from a cutoff uses tau = 1 / (2 pi f_c)", "[signal][filters][low_pass]") {
@@ -527,19 +537,19 @@ TEMPLATE_TEST_CASE("LowPass holds and flags a NaN or Inf and re-initialises from
   const auto component = static_cast<Eigen::Index>(GENERATE(0, 1, 5));
   LowPass<T> lp = make_alpha<T>(0.5);
   lp.push(sample<T>(4.0));
-  check_output(lp.push(sample<T>(0.0)), SampleStatus::ok, 2.0, 0.0);
-  check_output(lp.push(with_bad<T>(1.0, bad, component)), SampleStatus::fault, 2.0, 0.0);
+  check_output(lp.push(sample<T>(0.0)), Health::ok, 2.0, 0.0);
+  check_output(lp.push(with_bad<T>(1.0, bad, component)), Health::fault, 2.0, 0.0);
   // Re-initialised from 10 (not filtered against the held 2, nor against the bad sample), not
   // settled yet: still a fault.
-  check_output(lp.push(sample<T>(10.0)), SampleStatus::fault, 2.0, 0.0);
+  check_output(lp.push(sample<T>(10.0)), Health::fault, 2.0, 0.0);
   // 10 + (6 - 10) / 2 = 8: settled (2 valid samples), ok.
-  check_output(lp.push(sample<T>(6.0)), SampleStatus::ok, 8.0, 0.0);
+  check_output(lp.push(sample<T>(6.0)), Health::ok, 8.0, 0.0);
   // push_fault and a non-finite reset_to behave like a bad sample.
-  CHECK(lp.push_fault().status == SampleStatus::fault);
-  CHECK(lp.reset_to(with_bad<T>(0.0, bad, component)).status == SampleStatus::fault);
-  check_output(lp.output(), SampleStatus::fault, 8.0, 0.0);
-  check_output(lp.reset_to(sample<T>(1.0)), SampleStatus::ok, 1.0, 0.0);
-  check_output(lp.push(sample<T>(3.0)), SampleStatus::ok, 2.0, 0.0);
+  CHECK(lp.push_fault().status == Health::fault);
+  CHECK(lp.reset_to(with_bad<T>(0.0, bad, component)).status == Health::fault);
+  check_output(lp.output(), Health::fault, 8.0, 0.0);
+  check_output(lp.reset_to(sample<T>(1.0)), Health::ok, 1.0, 0.0);
+  check_output(lp.push(sample<T>(3.0)), Health::ok, 2.0, 0.0);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -555,13 +565,13 @@ TEMPLATE_TEST_CASE("SpikeGuard rejects a single-sample spike",
                    Wrench) {
   using T = TestType;
   SpikeGuard<T, 3> guard;
-  check_output(guard.push(sample<T>(1.0)), SampleStatus::warming_up, 0.0, 0.0);
-  check_output(guard.push(sample<T>(2.0)), SampleStatus::warming_up, 0.0, 0.0);
-  check_output(guard.push(sample<T>(100.0)), SampleStatus::ok, 2.0, 0.0);  // median(1, 2, 100)
-  check_output(guard.push(sample<T>(3.0)), SampleStatus::ok, 3.0, 0.0);    // median(2, 100, 3)
-  check_output(guard.push(sample<T>(4.0)), SampleStatus::ok, 4.0, 0.0);    // median(100, 3, 4)
-  check_output(guard.push(sample<T>(-50.0)), SampleStatus::ok, 3.0, 0.0);  // median(3, 4, -50)
-  check_output(guard.push(sample<T>(5.0)), SampleStatus::ok, 4.0, 0.0);    // median(4, -50, 5)
+  check_output(guard.push(sample<T>(1.0)), Health::warming_up, 0.0, 0.0);
+  check_output(guard.push(sample<T>(2.0)), Health::warming_up, 0.0, 0.0);
+  check_output(guard.push(sample<T>(100.0)), Health::ok, 2.0, 0.0);  // median(1, 2, 100)
+  check_output(guard.push(sample<T>(3.0)), Health::ok, 3.0, 0.0);    // median(2, 100, 3)
+  check_output(guard.push(sample<T>(4.0)), Health::ok, 4.0, 0.0);    // median(100, 3, 4)
+  check_output(guard.push(sample<T>(-50.0)), Health::ok, 3.0, 0.0);  // median(3, 4, -50)
+  check_output(guard.push(sample<T>(5.0)), Health::ok, 4.0, 0.0);    // median(4, -50, 5)
 }
 
 TEST_CASE("SpikeGuard takes the median per component", "[signal][filters][spike_guard]") {
@@ -587,11 +597,16 @@ TEST_CASE("SpikeGuard of 5 removes spikes of up to 2 samples and passes steps of
   SpikeGuard<double, 5> guard;
   for (const double x : {0.0, 0.0, 0.0, 0.0, 50.0, 50.0, 0.0, 0.0, 0.0}) {
     const Filtered<double> out = guard.push(x);
-    CHECK(out.value == 0.0);
+    if (out.ok()) {
+      CHECK(out.value == 0.0);  // never the spike
+    } else {
+      CHECK(out.status == Health::warming_up);
+      CHECK(std::isnan(out.value));
+    }
   }
   CHECK(guard.output().ok());
   guard.reset();
-  CHECK(guard.output().status == SampleStatus::warming_up);
+  CHECK(guard.output().status == Health::warming_up);
   // A step reaches the output with a delay of (5 - 1) / 2 = 2 samples.
   double last = 0.0;
   int first_high = -1;
@@ -642,13 +657,13 @@ TEMPLATE_TEST_CASE("SpikeGuard flags a fault until N valid samples follow a NaN 
   SpikeGuard<T, 3> guard;
   guard.push(sample<T>(1.0));
   guard.push(sample<T>(2.0));
-  check_output(guard.push(sample<T>(3.0)), SampleStatus::ok, 2.0, 0.0);
-  check_output(guard.push(with_bad<T>(3.0, bad, component)), SampleStatus::fault, 2.0, 0.0);
-  check_output(guard.push(sample<T>(4.0)), SampleStatus::fault, 2.0, 0.0);
-  check_output(guard.push(sample<T>(5.0)), SampleStatus::fault, 2.0, 0.0);
-  check_output(guard.push(sample<T>(9.0)), SampleStatus::ok, 5.0, 0.0);  // median(4, 5, 9)
-  CHECK(guard.push_fault().status == SampleStatus::fault);
-  check_output(guard.output(), SampleStatus::fault, 5.0, 0.0);
+  check_output(guard.push(sample<T>(3.0)), Health::ok, 2.0, 0.0);
+  check_output(guard.push(with_bad<T>(3.0, bad, component)), Health::fault, 2.0, 0.0);
+  check_output(guard.push(sample<T>(4.0)), Health::fault, 2.0, 0.0);
+  check_output(guard.push(sample<T>(5.0)), Health::fault, 2.0, 0.0);
+  check_output(guard.push(sample<T>(9.0)), Health::ok, 5.0, 0.0);  // median(4, 5, 9)
+  CHECK(guard.push_fault().status == Health::fault);
+  check_output(guard.output(), Health::fault, 5.0, 0.0);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -673,7 +688,7 @@ TEST_CASE("StaleGuard flags a sequence gap beyond max_lost and counts the lost s
     StaleGuard g = make_guard(0, k_inf);
     CHECK(g.check(10, 0.0).ok());
     const auto c = g.check(12, 0.02);
-    CHECK(c.status == SampleStatus::fault);
+    CHECK(c.status == Health::fault);
     CHECK(c.reason == StaleReason::sequence_gap);
     CHECK(c.lost == 1);
     CHECK(g.check(13, 0.03).ok());  // the gap sample became the reference
@@ -698,7 +713,7 @@ TEST_CASE("StaleGuard rejects repeated and older sequence numbers without moving
   CHECK(g.check(10, 0.0).ok());
   CHECK(g.check(12, 0.02).ok());
   const auto late = g.check(11, 0.03);  // reordered: arrived after 12
-  CHECK(late.status == SampleStatus::fault);
+  CHECK(late.status == Health::fault);
   CHECK(late.reason == StaleReason::out_of_order);
   const auto repeat = g.check(12, 0.03);
   CHECK(repeat.reason == StaleReason::out_of_order);
@@ -751,7 +766,7 @@ TEST_CASE("StaleGuard flags time gaps and time going backwards and bad time stam
   CHECK(g.check(1, 1.0).ok());
   CHECK(g.check(2, 1.25).ok());  // exactly the limit is allowed
   const auto gap = g.check(3, 2.0);
-  CHECK(gap.status == SampleStatus::fault);
+  CHECK(gap.status == Health::fault);
   CHECK(gap.reason == StaleReason::time_gap);
   CHECK(g.check(4, 2.125).ok());  // relative to the accepted sample 3
   CHECK(g.check(5, 2.125).ok());  // equal stamps (one poll) are fine
@@ -808,12 +823,12 @@ TEST_CASE("a stale sample fed as push_fault makes the average a fault",
   StaleGuard g = make_guard(0, k_inf);
   RunningAverage<Wrench, 2> avg;
   const std::uint32_t seqs[] = {1, 2, 4, 5, 6};
-  const SampleStatus expected[] = {SampleStatus::warming_up, SampleStatus::ok, SampleStatus::fault,
-                                   SampleStatus::fault, SampleStatus::ok};
+  const Health expected[] = {Health::warming_up, Health::ok, Health::fault, Health::fault,
+                             Health::ok};
   for (int k = 0; k < 5; ++k) {
     const auto w = sample<Wrench>(static_cast<double>(k));
     const Filtered<Wrench> out = g.check(seqs[k], 0.0).ok() ? avg.push(w) : avg.push_fault();
     CHECK(out.status == expected[k]);
   }
-  check_output(avg.output(), SampleStatus::ok, 3.5);  // samples k = 3, 4
+  check_output(avg.output(), Health::ok, 3.5);  // samples k = 3, 4
 }

@@ -12,8 +12,8 @@
 /// `Eigen::Matrix<double, R, C>` (for example `Vector6` or a vector of joint torques) or `Wrench`;
 /// operations are element-wise. Every filter follows the same rules:
 /// - `push(x)` is noexcept and allocation-free and returns a `Filtered<T>` (see
-///   signal/sample_status.hpp): `ok`, `warming_up` or `fault`, with the value held at the last ok
-///   output whenever the status is not ok.
+///   signal/filtered.hpp): `ok`, `warming_up` or `fault`, with an all-NaN value whenever the
+///   status is not ok (the per-cycle failure rule of core/health.hpp).
 /// - A sample with any NaN or Inf component never enters the filter's state. It, or a call to
 ///   `push_fault()` (for a sample a guard rejected: stale, saturated), makes the output `fault`
 ///   until the window holds only valid samples again; the exact rule is documented per filter.
@@ -49,11 +49,54 @@
 #include <forcesense/detail/signal/compensated_sum.hpp>
 #include <forcesense/detail/signal/filter_state.hpp>
 #include <forcesense/detail/signal/sample_traits.hpp>
-#include <forcesense/signal/sample_status.hpp>
+#include <forcesense/signal/filtered.hpp>
 
 namespace forcesense {
 
 namespace detail {
+
+/// Latches a filter's output and implements the `Filtered<T>` rule.
+///
+/// Invariant: `out_.value` is the last value passed to `publish` while `out_.status` is `ok`,
+/// and all NaN otherwise; `faulted_` is true from a `fault()` until the next `publish`, and then
+/// `pending()` reports `fault` rather than `warming_up`.
+template <FilterSample T>
+class OutputLatch {
+ public:
+  /// Back to the state after construction: NaN, warming up, no fault seen.
+  void reset() noexcept {
+    out_ = Filtered<T>{};
+    faulted_ = false;
+  }
+
+  /// A bad sample: NaN, flagged `fault` until the next `publish`.
+  Filtered<T> fault() noexcept {
+    faulted_ = true;
+    out_ = {nan_sample<T>(), Health::fault};
+    return out_;
+  }
+
+  /// Not enough valid samples yet: NaN, `fault` if a fault came since the last `publish`, else
+  /// `warming_up`.
+  Filtered<T> pending() noexcept {
+    out_ = {nan_sample<T>(), faulted_ ? Health::fault : Health::warming_up};
+    return out_;
+  }
+
+  /// A fresh output. Precondition: `value` is finite (the callers check it).
+  Filtered<T> publish(const T& value) noexcept {
+    out_ = {value, Health::ok};
+    faulted_ = false;
+    return out_;
+  }
+
+  /// The latched output.
+  [[nodiscard]] const Filtered<T>& get() const noexcept { return out_; }
+
+ private:
+  Filtered<T> out_{};
+  bool faulted_ = false;
+};
 
 /// `v` for a message: at most 6 significant digits ("1e+303", not 304 digits), "nan", "inf".
 inline std::string readable(double v) {
@@ -181,7 +224,7 @@ class BlockAverage {
 /// every sample take it costs O(N) per sample, still bounded and allocation-free.
 ///
 /// Failure behaviour: a NaN/Inf sample or `push_fault()` empties the window and makes the output
-/// `fault` (value held) until N valid samples have been pushed since the bad one; the bad sample
+/// `fault` (value NaN) until N valid samples have been pushed since the bad one; the bad sample
 /// never enters the sum. A window whose exact sum exceeds the double range (for example ten
 /// samples of 1e308, although their mean is representable) is treated the same way; a partial sum
 /// that overflows while the window's own sum is in range is recovered by the exact re-sum.
@@ -202,7 +245,7 @@ class RunningAverage {
 
   /// \brief Adds one sample and returns the mean of the last N.
   /// \param[in] x sample, any unit and frame (kept as is)
-  /// \return the mean (`ok`), or the held value with `warming_up` (fewer than N samples since
+  /// \return the mean (`ok`), or NaN with `warming_up` (fewer than N samples since
   /// construction or reset) or `fault` (fewer than N valid samples since a bad one)
   /// \note Real-time: noexcept, no allocation; O(1), or O(N) on the samples that re-sum the
   /// window (see the class comment).
@@ -229,7 +272,7 @@ class RunningAverage {
   }
 
   /// \brief Counts one sample that a guard rejected (stale, saturated), as a NaN sample would be.
-  /// \return the held value with status `fault`
+  /// \return NaN with status `fault`
   /// \note Real-time: noexcept, no allocation.
   Filtered<T> push_fault() noexcept {
     window_.clear();
@@ -266,8 +309,8 @@ class RunningAverage {
 /// `settle_samples() = ceil(tau / dt)` (at least 1): one time constant, after which the weight
 /// of the initialising sample has decayed to at most 1/e. Before that the status is `warming_up`.
 ///
-/// Failure behaviour: a NaN/Inf sample or `push_fault()` never enters `y`: the filter holds its
-/// last ok value, flags `fault`, and re-initialises from the next valid sample; the status stays
+/// Failure behaviour: a NaN/Inf sample or `push_fault()` never enters `y`: the output is NaN
+/// with `fault`, and the filter re-initialises from the next valid sample; the status stays
 /// `fault` until `settle_samples()` valid samples have been filtered again.
 ///
 /// Invariant: `0 < alpha_ <= 1`; `settle_ >= 1`; when `initialised_`, `y_` is finite and is the
@@ -318,7 +361,7 @@ class LowPass {
 
   /// \brief Filters one sample.
   /// \param[in] x sample, any unit and frame (kept as is)
-  /// \return `y` (`ok`), or the held value with `warming_up` / `fault` (see the class comment)
+  /// \return `y` (`ok`), or NaN with `warming_up` / `fault` (see the class comment)
   /// \note Real-time: noexcept, no allocation.
   Filtered<T> push(const T& x) noexcept {
     using Tr = detail::SampleTraits<T>;
@@ -337,7 +380,7 @@ class LowPass {
   }
 
   /// \brief Counts one sample that a guard rejected (stale, saturated), as a NaN sample would be.
-  /// \return the held value with status `fault`
+  /// \return NaN with status `fault`
   /// \note Real-time: noexcept, no allocation.
   Filtered<T> push_fault() noexcept {
     initialised_ = false;
@@ -409,7 +452,7 @@ class LowPass {
 /// component at a time (a branch-free sorting network up to N = 15, `std::nth_element` beyond).
 ///
 /// Failure behaviour: a NaN/Inf sample or `push_fault()` empties the window and makes the output
-/// `fault` (value held) until N valid samples have been pushed since the bad one.
+/// `fault` (value NaN) until N valid samples have been pushed since the bad one.
 ///
 /// Invariant: `window_` holds the valid samples pushed since the last bad sample or reset (at
 /// most the last N); the output is `ok` exactly when it is full, and is then their median.
@@ -425,7 +468,7 @@ class SpikeGuard {
 
   /// \brief Adds one sample and returns the median of the last N.
   /// \param[in] x sample, any unit and frame (kept as is)
-  /// \return the median (`ok`), or the held value with `warming_up` / `fault`
+  /// \return the median (`ok`), or NaN with `warming_up` / `fault`
   /// \note Real-time: noexcept, no allocation; O(N) per component.
   Filtered<T> push(const T& x) noexcept {
     if (!detail::SampleTraits<T>::all_finite(x)) {
@@ -436,7 +479,7 @@ class SpikeGuard {
   }
 
   /// \brief Counts one sample that a guard rejected (stale, saturated), as a NaN sample would be.
-  /// \return the held value with status `fault`
+  /// \return NaN with status `fault`
   /// \note Real-time: noexcept, no allocation.
   Filtered<T> push_fault() noexcept {
     window_.clear();
@@ -522,12 +565,12 @@ constexpr std::string_view to_string(StaleReason reason) noexcept {
 
 /// \brief Verdict of `StaleGuard::check` on one sample.
 struct StaleCheck {
-  SampleStatus status = SampleStatus::ok;  ///< `ok` or `fault` (never `warming_up`)
+  Health status = Health::ok;              ///< `ok` or `fault` (never `warming_up`)
   StaleReason reason = StaleReason::none;  ///< why it is `fault`; `none` when `ok`
   std::uint32_t lost = 0;  ///< sequence numbers skipped before this sample [samples]
 
   /// \brief True when the sample may be used.
-  [[nodiscard]] bool ok() const noexcept { return status == SampleStatus::ok; }
+  [[nodiscard]] bool ok() const noexcept { return status == Health::ok; }
 };
 
 /// \brief Limits of a `StaleGuard`.
@@ -583,7 +626,7 @@ class StaleGuard {
   StaleCheck check(std::uint32_t seq, double time) noexcept {
     if (!std::isfinite(time)) {
       ++rejected_total_;
-      return {SampleStatus::fault, StaleReason::time_not_finite, 0};
+      return {Health::fault, StaleReason::time_not_finite, 0};
     }
     if (!has_last_) {
       accept(seq, time);
@@ -592,7 +635,7 @@ class StaleGuard {
     const auto d = static_cast<std::int32_t>(seq - last_seq_);
     if (d < 1) {
       ++rejected_total_;
-      return {SampleStatus::fault, StaleReason::out_of_order, 0};
+      return {Health::fault, StaleReason::out_of_order, 0};
     }
     const auto lost = static_cast<std::uint32_t>(d - 1);
     const double gap = time - last_time_;
@@ -606,7 +649,7 @@ class StaleGuard {
     } else if (lost > config_.max_lost) {
       reason = StaleReason::sequence_gap;
     }
-    return {reason == StaleReason::none ? SampleStatus::ok : SampleStatus::fault, reason, lost};
+    return {reason == StaleReason::none ? Health::ok : Health::fault, reason, lost};
   }
 
   /// \brief Watchdog: true when no sample has been accepted, when `now` is not finite (NaN or

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <concepts>
 #include <cstddef>
+#include <limits>
 
 #include <Eigen/Core>
 
@@ -141,5 +142,11 @@ concept FilterSample = std::copyable<T> && requires(const T& a, T& m, double s, 
   requires noexcept(SampleTraits<T>::get(a, i));
   requires noexcept(SampleTraits<T>::set(m, i, s));
 };
+
+/// An all-NaN sample: what a per-cycle output holds when it cannot be trusted.
+template <FilterSample T>
+T nan_sample() noexcept {
+  return SampleTraits<T>::scale(SampleTraits<T>::zero(), std::numeric_limits<double>::quiet_NaN());
+}
 
 }  // namespace forcesense::detail
