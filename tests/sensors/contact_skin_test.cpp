@@ -163,6 +163,21 @@ TEST_CASE("skin internal() is zero, and NaN for an invalid state", "[sensors][co
   CHECK(skin->contact_map(s, 3, fs::Vector3::Zero()).array().isNaN().all());
 }
 
+TEST_CASE("a NaN/Inf payload or contact point makes skin predictions NaN, not a zero map",
+          "[sensors][contact_skin]") {
+  std::mt19937 rng(Catch::rngSeed());
+  auto skin = Skin::make(random_taxels(rng));
+  REQUIRE(skin.has_value());
+  State s;
+  REQUIRE(s.update(Arm::JointVector::Constant(0.3)));
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  CHECK(skin->internal(s, fs::Payload{nan, fs::Vector3::Zero()}).array().isNaN().all());
+  CHECK(skin->internal(s, fs::Payload{1.0, fs::Vector3(inf, 0.0, 0.0)}).array().isNaN().all());
+  CHECK(skin->contact_map(s, 3, fs::Vector3(nan, 0.0, 0.0)).array().isNaN().all());
+  CHECK(skin->contact_map(s, 3, fs::Vector3(0.0, 0.0, -inf)).array().isNaN().all());
+}
+
 TEST_CASE("skin check() flags saturated and non-finite taxels", "[sensors][contact_skin]") {
   std::mt19937 rng(Catch::rngSeed());
   auto skin = Skin::make(random_taxels(rng), 20.0);

@@ -224,3 +224,21 @@ TEST_CASE("joint predictions are NaN for an invalid state and zero for a body of
   CHECK(sensors.contact_map(s, -1, fs::Vector3::Zero()).isZero(0.0));
   CHECK(sensors.contact_map(s, Arm::base, fs::Vector3(1.0, 2.0, 3.0)).isZero(0.0));
 }
+
+TEST_CASE("joint predictions are NaN, never a plausible zero, for a NaN/Inf payload or point",
+          "[sensors][joint_torque_array]") {
+  const Sensors sensors;
+  State s;
+  REQUIRE(s.update(JointVector::Constant(0.4)));
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  // A valid payload gives finite torques (so the NaN below comes from the bad input).
+  CHECK(sensors.internal(s, fs::Payload{1.0, fs::Vector3(0.0, 0.0, 0.1)}).allFinite());
+  CHECK(sensors.internal(s, fs::Payload{nan, fs::Vector3::Zero()}).array().isNaN().all());
+  CHECK(sensors.internal(s, fs::Payload{1.0, fs::Vector3(inf, 0.0, 0.0)}).array().isNaN().all());
+  CHECK(sensors.internal(s, fs::Payload{inf, fs::Vector3::Zero()}).array().isNaN().all());
+  CHECK(sensors.contact_map(s, 3, fs::Vector3(nan, 0.0, 0.0)).array().isNaN().all());
+  CHECK(sensors.contact_map(s, 3, fs::Vector3(0.0, -inf, 0.0)).array().isNaN().all());
+  // Even for a body whose map would be zero (off the chain): the point is garbage.
+  CHECK(sensors.contact_map(s, 99, fs::Vector3(nan, 0.0, 0.0)).array().isNaN().all());
+}

@@ -246,6 +246,22 @@ TEST_CASE("an invalid chain state makes wrist predictions NaN, never plausible n
   CHECK(wrist.T_base_sensor(state).matrix().array().isNaN().all());
 }
 
+TEST_CASE("a NaN/Inf payload or contact point makes wrist predictions NaN, for every body",
+          "[sensors][six_axis]") {
+  State state;
+  REQUIRE(state.update(Arm::JointVector::Constant(0.4)));
+  const Wrist wrist;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  CHECK(wrist.internal(state, fs::Payload{1.0, fs::Vector3(0.0, 0.0, 0.1)}).allFinite());
+  CHECK(wrist.internal(state, fs::Payload{nan, fs::Vector3::Zero()}).array().isNaN().all());
+  CHECK(wrist.internal(state, fs::Payload{1.0, fs::Vector3(0.0, inf, 0.0)}).array().isNaN().all());
+  CHECK(wrist.contact_map(state, Arm::tool, fs::Vector3(nan, 0.0, 0.0)).array().isNaN().all());
+  // A body the sensor does not see would give a zero map: a NaN point must not.
+  REQUIRE_FALSE(wrist.sees(2));
+  CHECK(wrist.contact_map(state, 2, fs::Vector3(0.0, 0.0, inf)).array().isNaN().all());
+}
+
 TEST_CASE("wrist make() refuses bad descriptions with a message", "[sensors][six_axis]") {
   const fs::Isometry3 I = fs::Isometry3::Identity();
   SECTION("mount beyond the flange") {

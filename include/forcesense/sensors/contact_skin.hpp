@@ -133,12 +133,13 @@ class TaxelSkin {
 
   /// \brief Internal sources press on no taxel: zero.
   /// \param[in] state   chain state of this cycle
-  /// \param[in] payload unused (a payload is held at the tool, not on the skin)
-  /// \return zero [N]; all NaN when `!state.valid()` (fail-safe, as every policy)
+  /// \param[in] payload not used for the value (a payload is held at the tool, not on the
+  ///                    skin), but checked like every policy's
+  /// \return zero [N]; all NaN (fail-safe, as every policy) when `!state.valid()` or the
+  ///         payload's mass or CoG is NaN/Inf
   /// \note Real-time: noexcept, no allocation.
-  [[nodiscard]] Measurement internal(const State& state,
-                                     [[maybe_unused]] const Payload& payload) const noexcept {
-    if (!state.valid()) {
+  [[nodiscard]] Measurement internal(const State& state, const Payload& payload) const noexcept {
+    if (!state.valid() || !std::isfinite(payload.mass) || !payload.cog_tool.allFinite()) {
       return Measurement::Constant(std::numeric_limits<double>::quiet_NaN());
     }
     return Measurement::Zero();
@@ -150,12 +151,13 @@ class TaxelSkin {
   /// \param[in] state  chain state of this cycle
   /// \param[in] body   body the point is fixed to
   /// \param[in] p_body the point, in that body's frame [m]
-  /// \return the N x 3 map; all NaN when `!state.valid()` (fail-safe)
+  /// \return the N x 3 map; all NaN (fail-safe) when `!state.valid()` or `p_body` holds
+  ///         NaN/Inf (a zero map would read as "no taxel there")
   /// \note Real-time: noexcept, no allocation.
   [[nodiscard]] ContactMap contact_map(const State& state,
                                        int body,
                                        const Vector3& p_body) const noexcept {
-    if (!state.valid()) {
+    if (!state.valid() || !p_body.allFinite()) {
       return ContactMap::Constant(std::numeric_limits<double>::quiet_NaN());
     }
     ContactMap M = ContactMap::Zero();

@@ -76,14 +76,16 @@ class JointTorqueSensors {
   /// gravity `state.chain().gravity_base()`.
   /// \param[in] state   chain state of this cycle
   /// \param[in] payload mass [kg] held at the tool frame, CoG in the tool frame [m]
-  /// \return g(q) [N·m]; all NaN when `!state.valid()` (fail-safe)
+  /// \return g(q) [N·m]; all NaN (fail-safe: never a plausible "no load") when
+  ///         `!state.valid()`, the payload's mass or CoG is NaN/Inf, or the gravity model
+  ///         rejects the input
   /// \note Real-time: noexcept, no allocation. Thesis §5 (quasi-static gravity model).
   [[nodiscard]] Measurement internal(const State& state, const Payload& payload) const noexcept {
-    if (!state.valid()) {
+    Measurement tau;
+    if (!state.valid() || !std::isfinite(payload.mass) || !payload.cog_tool.allFinite() ||
+        !gravity_torques(state, state.chain().gravity_base(), payload, tau)) {
       return Measurement::Constant(std::numeric_limits<double>::quiet_NaN());
     }
-    Measurement tau;
-    gravity_torques(state, state.chain().gravity_base(), payload, tau);
     return tau;
   }
 
@@ -94,12 +96,13 @@ class JointTorqueSensors {
   /// \param[in] state  chain state of this cycle
   /// \param[in] body   body the point is fixed to (0 base .. dof+2 tool)
   /// \param[in] p_body the point, in that body's frame [m]
-  /// \return the dof x 3 map [m]; all NaN when `!state.valid()` (fail-safe)
+  /// \return the dof x 3 map [m]; all NaN (fail-safe) when `!state.valid()` or `p_body` holds
+  ///         NaN/Inf, whatever the body
   /// \note Real-time: noexcept, no allocation.
   [[nodiscard]] ContactMap contact_map(const State& state,
                                        int body,
                                        const Vector3& p_body) const noexcept {
-    if (!state.valid()) {
+    if (!state.valid() || !p_body.allFinite()) {
       return ContactMap::Constant(std::numeric_limits<double>::quiet_NaN());
     }
     if (body < 0 || body > ChainT::tool) {

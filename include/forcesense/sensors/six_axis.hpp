@@ -188,7 +188,7 @@ class SixAxisWrist {
 
   /// \brief Pose of the sensor frame in the base frame, `T_base_body(mount) * T_body_sensor`.
   /// \param[in] state chain state of this cycle
-  /// \return T_base_sensor; all NaN when `!state.valid()`
+  /// \return T_base_sensor; all NaN when `!state.valid()` (fail-safe)
   /// \note Real-time: noexcept, no allocation.
   [[nodiscard]] Isometry3 T_base_sensor(const State& state) const noexcept {
     if (!state.valid()) {
@@ -216,10 +216,11 @@ class SixAxisWrist {
   /// weights (the tool's CoG is given in the sensor frame, the payload's in the tool frame).
   /// \param[in] state   chain state of this cycle
   /// \param[in] payload mass [kg] held at the chain's tool frame, CoG in the tool frame [m]
-  /// \return [f; n] in the sensor frame [N, N·m]; all NaN when `!state.valid()` (fail-safe)
+  /// \return [f; n] in the sensor frame [N, N·m]; all NaN (fail-safe) when `!state.valid()` or
+  ///         the payload's mass or CoG is NaN/Inf
   /// \note Real-time: noexcept, no allocation. Thesis: tool weight in the sensor frame (§5.2).
   [[nodiscard]] Measurement internal(const State& state, const Payload& payload) const noexcept {
-    if (!state.valid()) {
+    if (!state.valid() || !std::isfinite(payload.mass) || !payload.cog_tool.allFinite()) {
       return Measurement::Constant(std::numeric_limits<double>::quiet_NaN());
     }
     const Isometry3 T_sensor_base = T_base_sensor(state).inverse(Eigen::Isometry);
@@ -252,12 +253,13 @@ class SixAxisWrist {
   /// \param[in] state  chain state of this cycle
   /// \param[in] body   body the point is fixed to (0 base .. dof+2 tool); others give zero
   /// \param[in] p_body the point, in that body's frame [m]
-  /// \return the 6x3 map [-, m]; all NaN when `!state.valid()` (fail-safe)
+  /// \return the 6x3 map [-, m]; all NaN (fail-safe) when `!state.valid()` or `p_body` holds
+  ///         NaN/Inf, whatever the body
   /// \note Real-time: noexcept, no allocation.
   [[nodiscard]] ContactMap contact_map(const State& state,
                                        int body,
                                        const Vector3& p_body) const noexcept {
-    if (!state.valid()) {
+    if (!state.valid() || !p_body.allFinite()) {
       return ContactMap::Constant(std::numeric_limits<double>::quiet_NaN());
     }
     ContactMap M = ContactMap::Zero();
