@@ -517,3 +517,303 @@ TEST_CASE("joint torque calibration applies torque = gain * counts + offset (eq.
   // Joint 2: -1.23 * -50 + 120 = 181.5 in lbf.
   CHECK_THAT(tau(1), WithinAbs(fs::units::from_inlbf(181.5), 1e-12));
 }
+
+// ==== probe cases: dead sensors, few samples, local disturbances ================================
+
+namespace {
+
+// Monte-Carlo trials: sanitizer builds run unoptimised and several times slower, so they use a
+// quarter of the trials (enough for the large effects; they exist to catch memory and UB
+// errors). Fixed seeds, independent of Catch's --rng-seed, so the figures quoted in the test
+// names and comments are reproducible.
+#if defined(FORCESENSE_SANITIZED)
+constexpr int mc_scale = 4;
+#else
+constexpr int mc_scale = 1;
+#endif
+
+// Counts of a sweep from precomputed gravity torques, with noise and integer quantisation.
+std::vector<JointVector> noisy_counts(SyntheticRrc& rrc, const std::vector<JointVector>& tau) {
+  std::vector<JointVector> c;
+  c.reserve(tau.size());
+  for (const auto& t : tau) {
+    c.push_back(rrc.counts(t));
+  }
+  return c;
+}
+
+// Joint samples of a sweep of one joint and the model gravity torques along it.
+void sweep_torques(const JointVector& q0,
+                   int joint,
+                   double from,
+                   double to,
+                   int n,
+                   std::vector<JointVector>& q,
+                   std::vector<JointVector>& tau) {
+  q.clear();
+  tau.clear();
+  for (int k = 0; k < n; ++k) {
+    JointVector x = q0;
+    x(joint - 1) = from + (to - from) * static_cast<double>(k) / static_cast<double>(n - 1);
+    q.push_back(x);
+    tau.push_back(SyntheticRrc::gravity(x));
+  }
+}
+
+// Angles in [-180, 180) deg where the model's gravity torque about `joint` changes sign.
+std::vector<double> zero_torque_angles(const JointVector& q0, int joint) {
+  std::vector<double> zeros;
+  JointVector x = q0;
+  double prev_q = -std::numbers::pi;
+  x(joint - 1) = prev_q;
+  double prev = SyntheticRrc::gravity(x)(joint - 1);
+  for (int k = 1; k <= 3600; ++k) {
+    const double qk = -std::numbers::pi + 2.0 * std::numbers::pi * k / 3600.0;
+    x(joint - 1) = qk;
+    const double t = SyntheticRrc::gravity(x)(joint - 1);
+    if ((prev < 0.0) != (t < 0.0)) {
+      zeros.push_back(prev_q + (qk - prev_q) * prev / (prev - t));
+    }
+    prev = t;
+    prev_q = qk;
+  }
+  return zeros;
+}
+
+}  // namespace
+
+TEST_CASE("a dead sensor (constant counts over the sweep) is refused by both sweep methods",
+          "[sensors][calibration][joint][probe]") {
+  SyntheticRrc rrc(20261215U);
+  std::vector<JointVector> q;
+  std::vector<JointVector> c;
+  SECTION("full turn, exactly constant") {
+    rrc.sweep(q_odd, 3, -std::numbers::pi, std::numbers::pi, 3601, q, c);
+    for (auto& x : c) {
+      x(2) = 417.0;
+    }
+    const auto r = fs::offset_from_full_sweep(q, c, 3, rrc.truth.gain(2));
+    REQUIRE_FALSE(r.has_value());
+    CHECK(r.code() == fs::Errc::degenerate);
+    CHECK(r.error().message.find("no gravity sinusoid") != std::string::npos);
+  }
+  SECTION("partial range, exactly constant") {
+    rrc.sweep(q_even, 2, fs::units::from_deg(-120.0), fs::units::from_deg(120.0), 4801, q, c);
+    for (auto& x : c) {
+      x(1) = -93.0;
+    }
+    const auto r = fs::offset_from_extremum(q, c, 2, rrc.truth.gain(1));
+    REQUIRE_FALSE(r.has_value());
+    CHECK(r.code() == fs::Errc::degenerate);
+  }
+  SECTION("a dead sensor with 2 counts of noise is never trusted") {
+    std::mt19937 rng(7U);
+    std::normal_distribution<double> noise(0.0, 2.0);
+    int refused = 0;
+    for (int trial = 0; trial < 20; ++trial) {
+      rrc.sweep(q_odd, 3, -std::numbers::pi, std::numbers::pi, 3601, q, c);
+      for (auto& x : c) {
+        x(2) = std::round(417.0 + noise(rng));
+      }
+      const auto full = fs::offset_from_full_sweep(q, c, 3, rrc.truth.gain(2));
+      refused += full.has_value() ? 0 : 1;
+      if (full.has_value()) {
+        CHECK_FALSE(full->trusted);
+        CHECK(full->message.find("amplitude") != std::string::npos);
+      }
+      std::vector<JointVector> qp;
+      std::vector<JointVector> cp;
+      for (std::size_t k = 0; k < q.size(); ++k) {
+        if (std::abs(q[k](2)) <= fs::units::from_deg(120.0)) {
+          qp.push_back(q[k]);
+          cp.push_back(c[k]);
+        }
+      }
+      const auto part = fs::offset_from_extremum(qp, cp, 3, rrc.truth.gain(2));
+      if (part.has_value()) {
+        CHECK_FALSE(part->trusted);
+      }
+    }
+    CHECK(refused > 0);
+  }
+}
+
+TEST_CASE("the chi-square lower quantile matches tabulated values",
+          "[sensors][calibration][joint]") {
+  // Tables: chi2_{nu}(0.01) = 0.000157 (1), 0.0201 (2), 0.297 (4), 2.558 (10), 70.065 (100).
+  CHECK_THAT(fs::detail::cal_chi2_lower_quantile(1.0, 0.01), WithinRel(0.000157088, 1e-4));
+  CHECK_THAT(fs::detail::cal_chi2_lower_quantile(2.0, 0.01), WithinRel(0.0201007, 1e-4));
+  CHECK_THAT(fs::detail::cal_chi2_lower_quantile(4.0, 0.01), WithinRel(0.297109, 1e-4));
+  CHECK_THAT(fs::detail::cal_chi2_lower_quantile(10.0, 0.01), WithinRel(2.55821, 1e-4));
+  CHECK_THAT(fs::detail::cal_chi2_lower_quantile(100.0, 0.01), WithinRel(70.0649, 1e-4));
+}
+
+namespace {
+
+struct KnownLoadStats {
+  int trials = 0;
+  int trusted = 0;
+  int trusted_off = 0;  // trusted and more than 1 % off
+  int off = 0;          // more than 1 % off, trusted or not
+  int with_reason = 0;  // untrusted with a message
+};
+
+// The probe's known-load case: 5 kg at the bottle point, even configuration, joint 2, 2 counts
+// of noise, `samples` samples per reading.
+KnownLoadStats known_load_monte_carlo(int samples, int trials, double stated_noise) {
+  SyntheticRrc rrc(20261215U + static_cast<unsigned>(samples));
+  rrc.noise = 2.0;
+  const double mass = 5.0;
+  const JointVector g = SyntheticRrc::gravity(q_even);
+  const JointVector loaded_tau =
+      g + SyntheticRrc::hanging_torque(q_even, bottle_body, bottle_point, mass);
+  State s;
+  REQUIRE(s.update(q_even));
+  fs::KnownLoadOptions opt;
+  opt.noise_sd = stated_noise;
+  KnownLoadStats st;
+  for (int t = 0; t < trials; ++t) {
+    const auto before = rrc.readings(g, samples);
+    const auto loaded = rrc.readings(loaded_tau, samples);
+    const auto r = fs::gain_from_known_load(s, fs::KnownLoad{bottle_body, bottle_point, mass},
+                                            before, loaded, {2}, opt);
+    REQUIRE(r.has_value());
+    const fs::KnownLoadGain& k = r->front();
+    const bool off = std::abs(k.gain / rrc.truth.gain(1) - 1.0) > gain_tol;
+    ++st.trials;
+    st.off += off ? 1 : 0;
+    if (k.trusted) {
+      ++st.trusted;
+      st.trusted_off += off ? 1 : 0;
+    } else if (!k.message.empty()) {
+      ++st.with_reason;
+    }
+  }
+  return st;
+}
+
+}  // namespace
+
+TEST_CASE(
+    "known-load gains from 1, 2 or 3 samples per reading are not trusted unless they are right "
+    "(5 kg on joint 2, 2 counts of noise)",
+    "[sensors][calibration][joint][probe]") {
+  const int trials = 2000 / mc_scale;
+  SECTION("one sample per reading, no stated noise: never trusted, and says why") {
+    const KnownLoadStats st = known_load_monte_carlo(1, trials, 0.0);
+    CHECK(st.trusted == 0);
+    CHECK(st.with_reason == st.trials);
+    // The probe's figure: about a quarter of these gains are more than 1 % off.
+    CHECK(st.off > trials / 8);
+  }
+  // With 2 or 3 samples per reading the gain's true 3 sigma is 4-5 % here: nothing may be
+  // trusted (2000 trials: none are). From 5 to 20 samples the true 3 sigma falls from 2.6 % to
+  // 0.95 %, where some trusted results are expected; among them at most 1 % may be off.
+  for (const int samples : {2, 3, 5, 10, 20}) {
+    DYNAMIC_SECTION(samples << " samples per reading: trusted results are within 1 %") {
+      const KnownLoadStats st = known_load_monte_carlo(samples, trials, 0.0);
+      INFO(st.trusted << " of " << st.trials << " trusted, " << st.trusted_off
+                      << " of them more than 1 % off; " << st.off << " off in all");
+      CHECK(st.trusted_off * 100 <= st.trusted);
+      CHECK(st.trusted + st.with_reason == st.trials);
+      if (samples <= 3) {
+        CHECK(st.trusted == 0);
+        CHECK(st.off > 0);  // the case is a hard one: many estimates are off
+      }
+    }
+  }
+  SECTION("one sample per reading with the noise stated: trusted only when precise enough") {
+    const KnownLoadStats st = known_load_monte_carlo(1, trials, 2.0);
+    INFO(st.trusted << " of " << st.trials << " trusted, " << st.trusted_off << " off");
+    CHECK(st.trusted == 0);  // 3 sigma is ~4 % here: the stated noise says so
+  }
+  SECTION("enough samples per reading are trusted and right") {
+    const KnownLoadStats st = known_load_monte_carlo(50, trials / 4, 0.0);
+    INFO(st.trusted << " of " << st.trials << " trusted, " << st.trusted_off << " off");
+    CHECK(st.trusted * 10 >= st.trials * 9);
+    CHECK(st.trusted_off * 100 <= st.trusted);
+  }
+}
+
+TEST_CASE(
+    "a +50-count plateau at both zero-torque angles is never trusted by the partial-range "
+    "method, while clean sweeps are",
+    "[sensors][calibration][joint][probe]") {
+  constexpr int joint = 2;
+  const int trials = 50 / mc_scale;
+  SyntheticRrc rrc(20261216U);
+  rrc.noise = 2.0;
+  const double truth = rrc.truth.offset(joint - 1);
+  int plateau_trusted = 0;
+  int clean_trusted = 0;
+  double clean_worst = 0.0;
+  // The even configuration, and the arm stretched (joint 4 at 0): a larger gravity amplitude,
+  // against which the plateau's edges no longer stand out in the slope check.
+  for (const JointVector& q0 : {q_even, from_deg({0, 90, 0, 0, 0, 0, 0})}) {
+    std::vector<JointVector> q;
+    std::vector<JointVector> tau;
+    sweep_torques(q0, joint, fs::units::from_deg(-120.0), fs::units::from_deg(120.0), 9601, q, tau);
+    const std::vector<double> zeros = zero_torque_angles(q0, joint);
+    REQUIRE(zeros.size() == 2);
+    for (int t = 0; t < trials; ++t) {
+      std::vector<JointVector> c = noisy_counts(rrc, tau);
+      const auto clean = fs::offset_from_extremum(q, c, joint, rrc.truth.gain(joint - 1));
+      REQUIRE(clean.has_value());
+      if (clean->trusted) {
+        ++clean_trusted;
+        clean_worst = std::max(clean_worst, std::abs(clean->offset - truth));
+      }
+      // Half-widths of 10 deg (the line fit's window lies inside the plateau) and 5 deg (its
+      // edges fall inside the window).
+      for (const double half_width : {10.0, 5.0}) {
+        std::vector<JointVector> cp = c;
+        for (std::size_t k = 0; k < q.size(); ++k) {
+          for (const double z : zeros) {
+            if (std::abs(q[k](joint - 1) - z) <= fs::units::from_deg(half_width)) {
+              cp[k](joint - 1) += 50.0;
+            }
+          }
+        }
+        const auto r = fs::offset_from_extremum(q, cp, joint, rrc.truth.gain(joint - 1));
+        REQUIRE(r.has_value());
+        INFO("trial " << t << ", half-width " << half_width << " deg: offset error "
+                      << fs::units::to_inlbf(r->offset - truth) << " in lbf, " << r->message);
+        // The plateau shifts the zero-torque reading by its full height: ~61 in lbf.
+        CHECK(std::abs(r->offset - truth) > fs::units::from_inlbf(30.0));
+        CHECK_FALSE(r->trusted);
+        CHECK(r->message.find("deviate from the gravity sinusoid") != std::string::npos);
+        plateau_trusted += r->trusted ? 1 : 0;
+      }
+    }
+  }
+  CHECK(plateau_trusted == 0);
+  INFO(clean_trusted << " of " << 2 * trials << " clean sweeps trusted, worst error "
+                     << fs::units::to_inlbf(clean_worst) << " in lbf");
+  CHECK(clean_trusted * 10 >= 2 * trials * 9);
+  CHECK(clean_worst <= offset_tol);
+}
+
+TEST_CASE("a local disturbance in a full-turn sweep is not trusted",
+          "[sensors][calibration][joint]") {
+  SyntheticRrc rrc(20261217U);
+  rrc.noise = 2.0;
+  std::vector<JointVector> q;
+  std::vector<JointVector> c;
+  rrc.sweep(q_odd, 3, -std::numbers::pi, std::numbers::pi, 3601, q, c);
+  const auto clean = fs::offset_from_full_sweep(q, c, 3, rrc.truth.gain(2));
+  REQUIRE(clean.has_value());
+  INFO(clean->message);
+  CHECK(clean->trusted);
+  CHECK_THAT(clean->residual_ratio, WithinAbs(1.0, 0.2));
+  CHECK_THAT(clean->noise_sd, WithinRel(std::sqrt(4.0 + 1.0 / 12.0), 0.1));
+  for (std::size_t k = 0; k < q.size(); ++k) {
+    if (std::abs(q[k](2) - fs::units::from_deg(40.0)) <= fs::units::from_deg(10.0)) {
+      c[k](2) += 50.0;
+    }
+  }
+  const auto r = fs::offset_from_full_sweep(q, c, 3, rrc.truth.gain(2));
+  REQUIRE(r.has_value());
+  CHECK_FALSE(r->trusted);
+  CHECK(r->message.find("deviate from the gravity sinusoid") != std::string::npos);
+  CHECK_THAT(fs::units::to_deg(r->q_max_deviation), WithinAbs(40.0, 10.0));
+}

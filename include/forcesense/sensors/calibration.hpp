@@ -20,7 +20,10 @@
 /// Table 6-1) and `offset_tolerance` (default 0.1 N·m ≈ 0.9 in·lbf, the resolution of the
 /// offsets of Table 6-1). Methods whose premise is a particular sweep add the checks their
 /// premise needs (a full turn; an interior extremum with the slope check; a gravity-torque range
-/// well above the residual), each documented at the function.
+/// well above the residual; for both sweep methods, counts that follow the gravity sinusoid
+/// over the whole sweep, well above the noise estimated from the data), each documented at the
+/// function. The known-load gain estimates its noise from repeated samples per reading and
+/// trusts only with an upper confidence bound of that estimate.
 ///
 /// The SVD-based fits are templates with one defaulted parameter only so that Eigen's SVD is
 /// compiled where they are called; see "Why the fits are templates" in world/fitting.hpp.
@@ -330,6 +333,12 @@ struct KnownLoadOptions {
   double gain_tolerance = 0.01;   ///< trusted when 3 sigma of the gain is within this fraction
   double min_lever = 1e-3;        ///< refuse a joint whose lever arm to the load is below [m]
   double count_resolution = 1.0;  ///< size of one count step (integer counts: 1)
+  /// Noise of one sample stated by the caller (e.g. from a long record of the sensor at rest)
+  /// [counts, 1 sigma]; 0: estimate it from the spread of the samples of each reading.
+  double noise_sd = 0.0;
+  /// Confidence of the upper bound on the noise estimated from the data (see
+  /// `gain_from_known_load`); in (0, 1).
+  double noise_confidence = 0.99;
 };
 
 /// \brief Gain of one joint from a known load.
@@ -339,9 +348,14 @@ struct KnownLoadGain {
   double model_torque = 0.0;          ///< torque change the load makes, from the model [N·m]
   double delta_counts = 0.0;          ///< mean(loaded) - mean(before) [counts]
   double delta_counts_std = 0.0;      ///< standard error of delta_counts [counts]
-  double relative_uncertainty = 0.0;  ///< 1 sigma of the gain, relative
-  bool trusted = false;               ///< 3 * relative_uncertainty <= gain_tolerance
-  std::string message;                ///< why not trusted (empty when trusted)
+  double relative_uncertainty = 0.0;  ///< 1 sigma of the gain, relative (noise estimate)
+  double noise_sd = 0.0;              ///< noise of one sample, estimated or stated [counts]
+  double noise_dof = 0.0;             ///< degrees of freedom of noise_sd (0 when stated)
+  /// 1 sigma of the gain, relative, with the noise at its upper confidence bound (infinite when
+  /// the noise cannot be estimated: one sample per reading and no stated noise).
+  double relative_uncertainty_bound = 0.0;
+  bool trusted = false;  ///< 3 * relative_uncertainty_bound <= gain_tolerance
+  std::string message;   ///< why not trusted (empty when trusted)
 };
 
 namespace detail {
@@ -394,6 +408,40 @@ inline double cal_mean_variance(double var, std::size_t n, double res) {
   return v;
 }
 
+/// Regularised lower incomplete gamma function P(a, x), a > 0, by its power series (converges
+/// for every x >= 0; used below only for x <= a, where it needs few terms).
+inline double cal_gamma_p(double a, double x) {
+  if (!(x > 0.0)) {
+    return 0.0;
+  }
+  double term = 1.0 / a;
+  double sum = term;
+  for (int k = 1; k < 100000; ++k) {
+    term *= x / (a + static_cast<double>(k));
+    sum += term;
+    if (term < sum * 1e-16) {
+      break;
+    }
+  }
+  return std::min(1.0, sum * std::exp(-x + a * std::log(x) - std::lgamma(a)));
+}
+
+/// Lower p-quantile (p < 0.5) of the chi-square distribution with nu > 0 degrees of freedom,
+/// by bisection on [0, nu] (the median is below the mean nu).
+inline double cal_chi2_lower_quantile(double nu, double p) {
+  double lo = 0.0;
+  double hi = nu;
+  for (int it = 0; it < 200; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    if (cal_gamma_p(0.5 * nu, 0.5 * mid) < p) {
+      lo = mid;
+    } else {
+      hi = mid;
+    }
+  }
+  return 0.5 * (lo + hi);
+}
+
 }  // namespace detail
 
 /// \brief Gain of each listed joint from readings before and while a known mass hangs
@@ -407,18 +455,26 @@ inline double cal_mean_variance(double var, std::size_t n, double res) {
 /// [0, 90, 0, -90, 0, 0, 0] deg. To cancel the container, take the "before" readings with the
 /// empty bottle hanging and the "loaded" readings with it full; `load.mass` is then the
 /// contents' mass.
-/// The standard error of `delta_counts` comes from the spread of each reading (averaging many
-/// samples helps only when the noise dithers the quantisation; otherwise one count step's
-/// variance / 12 is added); `trusted` when 3 sigma of the gain is within `gain_tolerance`.
-/// Refusals: an invalid state; NaN/Inf; no samples; mass not > 0; a joint index outside
-/// 1..dof; a joint about which the load's lever arm is below `min_lever` (`degenerate`: use the
-/// other configuration); a joint whose counts did not change significantly (|delta| < 3 sigma:
-/// `degenerate`: is the load hanging, is the sensor alive?).
-/// \param[in] state         chain state in the calibration configuration
-/// \param[in] load          where the mass hangs and how much was added
-/// \param[in] counts_before raw readings before (or with the empty container), each dim dof
-/// \param[in] counts_loaded raw readings while the mass hangs
-/// \param[in] joints        joints to calibrate in this configuration (1-based)
+/// Noise and trust. The noise of one sample is `options.noise_sd` when the caller states it,
+/// else the pooled spread of the samples of both readings (nu = n_before + n_loaded - 2 degrees
+/// of freedom). The standard error of `delta_counts` follows from it (averaging many samples
+/// helps only when the noise dithers the quantisation; below half a count step of spread one
+/// count step's variance / 12 is added undivided). Estimated from few samples, the spread is
+/// itself uncertain (with 2 samples per reading it is below a tenth of the true noise one time
+/// in 100), so trust uses an upper confidence bound of the noise variance:
+/// `nu s^2 / chi2_nu(1 - noise_confidence)` (chi-square lower quantile; below half a count
+/// step of spread, s^2 + res^2 / 12, for the quantisation the spread may not show). `trusted` when
+/// 3 sigma of the gain, with that bound, is within `gain_tolerance`: a gain whose true 3 sigma
+/// exceeds the tolerance is then trusted at most 1 - noise_confidence of the time. With one sample
+/// per reading and no stated noise there is no estimate: the gain is returned, not trusted, and
+/// `message` says to take more samples per reading or state the noise. Refusals: an invalid state;
+/// NaN/Inf; no samples; mass not > 0; a joint index outside 1..dof; a joint about which the load's
+/// lever arm is below `min_lever` (`degenerate`: use the other configuration); a joint whose counts
+/// did not change significantly (|delta| < 3 sigma: `degenerate`: is the load hanging, is the
+/// sensor alive?). \param[in] state         chain state in the calibration configuration \param[in]
+/// load          where the mass hangs and how much was added \param[in] counts_before raw readings
+/// before (or with the empty container), each dim dof \param[in] counts_loaded raw readings while
+/// the mass hangs \param[in] joints        joints to calibrate in this configuration (1-based)
 /// \param[in] options       tolerances
 /// \return one result per listed joint, in the order given
 template <class ChainT>
@@ -454,6 +510,19 @@ Expected<std::vector<KnownLoadGain>> gain_from_known_load(
   if (joints.empty()) {
     return make_error(Errc::invalid_argument, "known-load gain: no joint listed");
   }
+  if (!(options.noise_sd >= 0.0) || !std::isfinite(options.noise_sd) ||
+      !(options.noise_confidence > 0.5 && options.noise_confidence < 1.0)) {
+    return make_error(Errc::invalid_argument,
+                      "known-load gain: options.noise_sd must be finite and >= 0 [counts] (0: "
+                      "estimate it) and options.noise_confidence in (0.5, 1)");
+  }
+  const double res = options.count_resolution;
+  const std::size_t nb = counts_before.size();
+  const std::size_t nl = counts_loaded.size();
+  const double nu = static_cast<double>(nb + nl) - 2.0;
+  const bool stated = options.noise_sd > 0.0;
+  const double chi2 =
+      nu > 0.0 ? detail::cal_chi2_lower_quantile(nu, 1.0 - options.noise_confidence) : 0.0;
   const Vector3 g = state.chain().gravity_base();
   typename ChainT::JointVector jtf;
   joint_torques_from_force(state, load.body, load.point, Vector3(load.mass * g), jtf);
@@ -484,10 +553,16 @@ Expected<std::vector<KnownLoadGain>> gain_from_known_load(
     double vl = 0.0;
     detail::cal_mean_var(counts_before, i, mb, vb);
     detail::cal_mean_var(counts_loaded, i, ml, vl);
+    const double pooled =
+        nu > 0.0 ? (static_cast<double>(nb - 1) * vb + static_cast<double>(nl - 1) * vl) / nu : 0.0;
+    const double var = stated ? options.noise_sd * options.noise_sd : pooled;
+    const auto delta_variance = [&](double v) {
+      return detail::cal_mean_variance(v, nb, res) + detail::cal_mean_variance(v, nl, res);
+    };
+    r.noise_sd = std::sqrt(var);
+    r.noise_dof = stated ? 0.0 : nu;
     r.delta_counts = ml - mb;
-    r.delta_counts_std =
-        std::sqrt(detail::cal_mean_variance(vb, counts_before.size(), options.count_resolution) +
-                  detail::cal_mean_variance(vl, counts_loaded.size(), options.count_resolution));
+    r.delta_counts_std = std::sqrt(delta_variance(var));
     if (!(std::abs(r.delta_counts) > 3.0 * r.delta_counts_std)) {
       return make_error(
           Errc::degenerate,
@@ -498,13 +573,30 @@ Expected<std::vector<KnownLoadGain>> gain_from_known_load(
     }
     r.gain = r.model_torque / r.delta_counts;
     r.relative_uncertainty = r.delta_counts_std / std::abs(r.delta_counts);
-    r.trusted = 3.0 * r.relative_uncertainty <= options.gain_tolerance;
-    if (!r.trusted) {
-      r.message = "joint " + std::to_string(j) + ": gain uncertain by " +
-                  detail::cal_num(100.0 * r.relative_uncertainty) + " % (1 sigma; the load moved " +
-                  detail::cal_num(r.delta_counts) +
-                  " counts); average more samples or hang a "
-                  "larger mass / longer lever";
+    const bool estimable = stated || nu > 0.0;
+    if (estimable) {
+      // Below half a count step of spread the samples may not show the noise the quantisation
+      // hides: one step's variance / 12 is added before bounding.
+      const double shown = var < 0.25 * res * res ? var + res * res / 12.0 : var;
+      const double var_bound = stated ? var : nu * shown / chi2;
+      r.relative_uncertainty_bound =
+          std::sqrt(delta_variance(var_bound)) / std::abs(r.delta_counts);
+    } else {
+      r.relative_uncertainty_bound = std::numeric_limits<double>::infinity();
+    }
+    r.trusted = 3.0 * r.relative_uncertainty_bound <= options.gain_tolerance;
+    if (!estimable) {
+      r.message = "joint " + std::to_string(j) +
+                  ": one sample per reading, so the noise cannot be estimated from the data and "
+                  "the gain cannot be trusted; take >= 2 samples per reading (many more for a "
+                  "tight bound) or state the sensor's noise in options.noise_sd";
+    } else if (!r.trusted) {
+      r.message = "joint " + std::to_string(j) + ": gain uncertain by up to " +
+                  detail::cal_num(100.0 * r.relative_uncertainty_bound) + " % (1 sigma at the " +
+                  detail::cal_num(100.0 * options.noise_confidence) +
+                  " % upper bound of the noise, from " + detail::cal_num(nu) +
+                  " degrees of freedom; the load moved " + detail::cal_num(r.delta_counts) +
+                  " counts); average more samples or hang a larger mass / longer lever";
     }
     out.push_back(std::move(r));
   }
@@ -524,10 +616,15 @@ struct SweepOptions {
   /// however wide; wider windows average more samples.)
   double extremum_window = units::from_deg(30.0);
   /// Partial-range method: half-width of the line fit around the zero-torque angle [rad].
+  /// Both methods: half-width of the windows of the residual structure check.
   double zero_window = units::from_deg(10.0);
   /// Partial-range method: the slope at the zero-torque angle must match the amplitude (one
   /// cycle per turn) and be the largest slope of the sweep within this fraction.
   double slope_tolerance = 0.1;
+  /// Both methods: trusted only when the gravity sinusoid's amplitude is at least this many
+  /// times the noise of one sample (estimated from the data).
+  /// (10: a peak-to-peak range of 20 x the noise, `fit_joint_gains_offsets`' default ratio.)
+  double min_amplitude_ratio = 10.0;
 };
 
 /// \brief Offset of one joint from a gravity sweep of that joint.
@@ -543,8 +640,18 @@ struct SweepOffset {
   double q_extremum = 0.0;          ///< partial-range method: angle of the counts' extremum [rad]
   double q_zero = 0.0;              ///< partial-range method: q_extremum +- 90 deg [rad]
   double slope_ratio = 0.0;         ///< partial-range method: |slope at q_zero| / amplitude
-  bool trusted = false;             ///< see the trust criteria in the file comment
-  std::string message;              ///< why not trusted (empty when trusted)
+  /// Noise of one sample, from successive differences of the whole-sweep sinusoid fit's
+  /// residuals in joint-angle order [counts] (at least the quantisation's res / sqrt(12)).
+  double noise_sd = 0.0;
+  /// Residual variance of the whole-sweep sinusoid fit over noise_sd^2 (1 for a sinusoid plus
+  /// white noise).
+  double residual_ratio = 0.0;
+  /// Largest |mean residual| of the whole-sweep sinusoid fit over a window of +-zero_window
+  /// [counts], and the window's centre [rad].
+  double max_local_deviation = 0.0;
+  double q_max_deviation = 0.0;  ///< centre of that window [rad]
+  bool trusted = false;          ///< see the trust criteria in the file comment
+  std::string message;           ///< why not trusted (empty when trusted)
 };
 
 namespace detail {
@@ -658,6 +765,136 @@ inline double cal_vertex_variance(const CalLocalFit& f) {
   return grad.dot(f.cov * grad);
 }
 
+/// Whole-sweep check of the gravity sinusoid `counts = c + a sin q + b cos q`.
+struct CalSinusoidCheck {
+  CalLeastSquares ls;            // the fit
+  double noise_var = 0.0;        // of one sample, from successive residual differences
+  double amplitude = 0.0;        // hypot(a, b) [counts]
+  double amplitude_std = 0.0;    // its standard error [counts]
+  double residual_ratio = 0.0;   // residual variance / noise_var
+  double residual_limit = 0.0;   // residual_ratio above this: structure
+  double max_deviation = 0.0;    // largest |window mean residual| [counts]
+  double q_max_deviation = 0.0;  // where [rad]
+  bool local_structure = false;  // some window mean beyond its allowance
+};
+
+/// Fits the sinusoid over every sample and checks what it leaves. The noise is estimated from
+/// successive differences of the residuals in joint-angle order, which a smooth model error
+/// hardly affects (white noise assumed from sample to sample). Structure: (1) the residual
+/// variance must match that noise within 10 / sqrt(n) (about 5 standard errors); (2) over every
+/// window of +-`w` (64 centres along the sweep) the mean residual must be within 4.5 standard
+/// errors of zero plus half a count step (quantisation without dither can bias a window's mean
+/// by that much).
+template <class = void>
+CalSinusoidCheck cal_sinusoid_check(const Eigen::VectorXd& x,
+                                    const Eigen::VectorXd& y,
+                                    double w,
+                                    double res) {
+  const Eigen::Index n = x.size();
+  Eigen::MatrixXd A(n, 3);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    A(k, 0) = 1.0;
+    A(k, 1) = std::sin(x(k));
+    A(k, 2) = std::cos(x(k));
+  }
+  CalSinusoidCheck out;
+  out.ls = cal_least_squares(A, y);
+  if (!(out.ls.condition < 1e10)) {
+    return out;
+  }
+  std::vector<Eigen::Index> order(static_cast<std::size_t>(n));
+  for (Eigen::Index k = 0; k < n; ++k) {
+    order[static_cast<std::size_t>(k)] = k;
+  }
+  std::sort(order.begin(), order.end(),
+            [&](Eigen::Index l, Eigen::Index r) { return x(l) < x(r); });
+  const Eigen::VectorXd& e = out.ls.residual;
+  double d2 = 0.0;
+  for (std::size_t k = 1; k < order.size(); ++k) {
+    const double d = e(order[k]) - e(order[k - 1]);
+    d2 += d * d;
+  }
+  out.noise_var = std::max(d2 / (2.0 * static_cast<double>(n - 1)), res * res / 12.0);
+  out.amplitude = std::hypot(out.ls.x(1), out.ls.x(2));
+  out.amplitude_std =
+      std::sqrt(out.noise_var * std::max(out.ls.cov_factor(1, 1), out.ls.cov_factor(2, 2)));
+  out.residual_ratio = out.ls.rss / static_cast<double>(n - 3) / out.noise_var;
+  out.residual_limit = 1.0 + 10.0 / std::sqrt(static_cast<double>(n));
+  const double lo = x.minCoeff();
+  const double hi = x.maxCoeff();
+  constexpr int centres = 64;
+  for (int p = 0; p <= centres; ++p) {
+    const double c =
+        hi - lo > 2.0 * w
+            ? lo + w + (hi - lo - 2.0 * w) * static_cast<double>(p) / static_cast<double>(centres)
+            : 0.5 * (lo + hi);
+    double sum = 0.0;
+    int m = 0;
+    for (Eigen::Index k = 0; k < n; ++k) {
+      if (std::abs(x(k) - c) <= w) {
+        sum += e(k);
+        ++m;
+      }
+    }
+    if (m == 0) {
+      continue;
+    }
+    const double mean = sum / static_cast<double>(m);
+    const double allowed = 4.5 * std::sqrt(out.noise_var / static_cast<double>(m)) + 0.5 * res;
+    if (std::abs(mean) > out.max_deviation) {
+      out.max_deviation = std::abs(mean);
+      out.q_max_deviation = c;
+    }
+    if (std::abs(mean) > allowed) {
+      out.local_structure = true;
+    }
+  }
+  return out;
+}
+
+/// The sinusoid checks' verdict on a sweep: fills the diagnostics of `r`, returns `degenerate`
+/// when the counts show no significant sinusoid at all, appends to `r.message` and returns
+/// false (not trusted) when the amplitude is too small against the noise or the residuals
+/// have structure.
+inline Status cal_apply_sinusoid_check(const CalSinusoidCheck& chk,
+                                       const SweepOptions& options,
+                                       const char* what,
+                                       int joint,
+                                       SweepOffset& r,
+                                       bool& passed) {
+  const std::string name = "joint " + std::to_string(joint) + ": ";
+  r.noise_sd = std::sqrt(chk.noise_var);
+  r.residual_ratio = chk.residual_ratio;
+  r.max_local_deviation = chk.max_deviation;
+  r.q_max_deviation = chk.q_max_deviation;
+  if (!(chk.amplitude > 5.0 * chk.amplitude_std)) {
+    return make_error(Errc::degenerate,
+                      std::string(what) + ": " + name + "the counts show no gravity sinusoid " +
+                          "(amplitude " + cal_num(chk.amplitude) + " +- " +
+                          cal_num(chk.amplitude_std) + " counts, noise " + cal_num(r.noise_sd) +
+                          " counts): is the sensor alive and the joint carrying the links "
+                          "beyond it?");
+  }
+  passed = true;
+  if (!(chk.amplitude >= options.min_amplitude_ratio * r.noise_sd)) {
+    passed = false;
+    r.message += name + "the gravity sinusoid's amplitude (" + cal_num(chk.amplitude) +
+                 " counts) is only " + cal_num(chk.amplitude / r.noise_sd) + " x the noise (need " +
+                 cal_num(options.min_amplitude_ratio) +
+                 "): a weak or dead sensor, or a joint that carries little weight. ";
+  }
+  if (!(chk.residual_ratio <= chk.residual_limit) || chk.local_structure) {
+    passed = false;
+    r.message += name + "the counts deviate from the gravity sinusoid beyond the noise (" +
+                 cal_num(r.noise_sd) + " counts): residual variance " +
+                 cal_num(chk.residual_ratio) + " x the noise's, mean deviation up to " +
+                 cal_num(chk.max_deviation) + " counts around " +
+                 cal_num(units::to_deg(chk.q_max_deviation)) +
+                 " deg (contact, cable drag or a local disturbance during the sweep?). ";
+  }
+  return {};
+}
+
 }  // namespace detail
 
 /// \brief Offset of revolute joint `joint` by centring the gravity sinusoid of a slow full-turn
@@ -669,13 +906,19 @@ inline double cal_vertex_variance(const CalLocalFit& f) {
 /// so the counts' mean level `a` is the zero-torque reading, where `gain * a + offset = 0`.
 /// Inertia and friction are neglected (slow sweep; thesis' quasi-static model). A sweep in both
 /// directions averages out friction.
-/// Trusted when the sweep covers at least `full_turn` and 3 sigma of the offset (from the fit's
-/// covariance) is within `offset_tolerance`; otherwise `message` says which failed. A shorter
+/// Trusted when the sweep covers at least `full_turn`, 3 sigma of the offset (from the fit's
+/// covariance) is within `offset_tolerance`, and the counts follow the sinusoid: its amplitude
+/// is at least `min_amplitude_ratio` times the noise (estimated from successive differences of
+/// the residuals), and the residuals show no structure beyond the noise, neither over the whole
+/// sweep (residual variance against the noise) nor locally (mean residual over every window
+/// of +-`zero_window` within 4.5 standard errors plus half a count step); otherwise `message`
+/// says which failed. A shorter
 /// sweep still fits (the model holds on any range) but rests on the sinusoid model alone: use
 /// `offset_from_extremum` or `fit_joint_gains_offsets` for joints that cannot turn fully.
 /// Refusals: joint outside 1..dof; sample counts differ or fewer than 4; NaN/Inf; gain not
 /// finite or zero; another joint moved more than `fixed_joint_tolerance` (`invalid_argument`);
-/// the regression is singular (`ill_conditioned`: the joint hardly moved).
+/// the regression is singular (`ill_conditioned`: the joint hardly moved); the amplitude is not
+/// significant, within 5 standard errors of zero (`degenerate`: a dead or constant sensor).
 /// \param[in] q       joint samples [rad], dim dof each
 /// \param[in] counts  raw count samples, same length
 /// \param[in] joint   the swept joint, 1..dof
@@ -695,20 +938,17 @@ Expected<SweepOffset> offset_from_full_sweep(
   }
   const auto i = static_cast<Eigen::Index>(joint - 1);
   const auto n = static_cast<Eigen::Index>(q.size());
-  Eigen::MatrixXd A(n, 3);
+  Eigen::VectorXd x(n);
   Eigen::VectorXd y(n);
-  double lo = q[0](i);
-  double hi = lo;
   for (Eigen::Index k = 0; k < n; ++k) {
-    const double x = q[static_cast<std::size_t>(k)](i);
-    A(k, 0) = 1.0;
-    A(k, 1) = std::sin(x);
-    A(k, 2) = std::cos(x);
+    x(k) = q[static_cast<std::size_t>(k)](i);
     y(k) = counts[static_cast<std::size_t>(k)](i);
-    lo = std::min(lo, x);
-    hi = std::max(hi, x);
   }
-  const detail::CalLeastSquares ls = detail::cal_least_squares(A, y);
+  const double lo = x.minCoeff();
+  const double hi = x.maxCoeff();
+  const detail::CalSinusoidCheck chk =
+      detail::cal_sinusoid_check(x, y, options.zero_window, options.count_resolution);
+  const detail::CalLeastSquares& ls = chk.ls;
   SweepOffset r;
   r.joint = joint;
   r.coverage = hi - lo;
@@ -720,6 +960,10 @@ Expected<SweepOffset> offset_from_full_sweep(
                           " deg; the sinusoid cannot be fitted (condition number " +
                           detail::cal_num(ls.condition) + ")");
   }
+  bool sinusoid = false;
+  if (Status s = detail::cal_apply_sinusoid_check(chk, options, what, joint, r, sinusoid); !s) {
+    return s.error();
+  }
   const double var = std::max(ls.rss / static_cast<double>(n - 3),
                               options.count_resolution * options.count_resolution / 12.0);
   r.zero_torque_counts = ls.x(0);
@@ -729,14 +973,14 @@ Expected<SweepOffset> offset_from_full_sweep(
   r.offset_std = std::abs(gain) * std::sqrt(var * ls.cov_factor(0, 0));
   const bool turn = r.coverage >= options.full_turn;
   const bool precise = 3.0 * r.offset_std <= options.offset_tolerance;
-  r.trusted = turn && precise;
+  r.trusted = turn && precise && sinusoid;
   if (!turn) {
-    r.message = "joint " + std::to_string(joint) + ": the sweep covers " +
-                detail::cal_num(units::to_deg(r.coverage)) + " deg < " +
-                detail::cal_num(units::to_deg(options.full_turn)) +
-                " deg: too short to trust for the full-turn method (it rests on the sinusoid "
-                "model alone); sweep a full turn, or use offset_from_extremum or "
-                "fit_joint_gains_offsets. ";
+    r.message += "joint " + std::to_string(joint) + ": the sweep covers " +
+                 detail::cal_num(units::to_deg(r.coverage)) + " deg < " +
+                 detail::cal_num(units::to_deg(options.full_turn)) +
+                 " deg: too short to trust for the full-turn method (it rests on the sinusoid "
+                 "model alone); sweep a full turn, or use offset_from_extremum or "
+                 "fit_joint_gains_offsets. ";
   }
   if (!precise) {
     r.message += "joint " + std::to_string(joint) + ": offset uncertain by " +
@@ -760,14 +1004,21 @@ Expected<SweepOffset> offset_from_full_sweep(
 /// slope of the sweep (line fits over the same window along it, each less three standard
 /// errors), both within `slope_tolerance` plus three standard errors of the slope. `offset = -gain
 /// * counts(q_zero)`; its 1 sigma combines the line fit's intercept error with the slope times the
-/// vertex's angle error (delta method). Trusted when the slope check passes and 3 sigma of the
-/// offset is within `offset_tolerance`. Refusals (as `offset_from_full_sweep`, plus): no interior
-/// extremum (`degenerate`: sweep through the angle where the joint's gravity torque peaks,
-/// `extremum_window` beyond it on both sides); neither q_extremum +- 90 deg reachable
-/// (`degenerate`). \param[in] q       joint samples [rad], dim dof each \param[in] counts  raw
-/// count samples, same length \param[in] joint   the swept joint, 1..dof \param[in] gain    its
-/// gain [N·m per count] \param[in] options windows and tolerances \return the offset with its
-/// diagnostics
+/// vertex's angle error (delta method). (0, before the steps) The whole sweep must follow the
+/// gravity sinusoid: the checks of `offset_from_full_sweep` (amplitude significant, else
+/// `degenerate`; amplitude at least `min_amplitude_ratio` times the noise; no structure in the
+/// residuals over the whole sweep or any +-`zero_window` window), which catch what two local
+/// slopes miss, such as a disturbance right at the zero-torque angles. Trusted when these and
+/// the slope check pass and 3 sigma of the offset is within `offset_tolerance`. Refusals (as
+/// `offset_from_full_sweep`, plus): no interior extremum (`degenerate`: sweep through the
+/// angle where the joint's gravity torque peaks, `extremum_window` beyond it on both sides);
+/// neither q_extremum +- 90 deg reachable (`degenerate`).
+/// \param[in] q       joint samples [rad], dim dof each
+/// \param[in] counts  raw count samples, same length
+/// \param[in] joint   the swept joint, 1..dof
+/// \param[in] gain    its gain [N·m per count]
+/// \param[in] options windows and tolerances
+/// \return the offset with its diagnostics
 template <int Dof>
 Expected<SweepOffset> offset_from_extremum(const std::vector<Eigen::Matrix<double, Dof, 1>>& q,
                                            const std::vector<Eigen::Matrix<double, Dof, 1>>& counts,
@@ -792,6 +1043,14 @@ Expected<SweepOffset> offset_from_extremum(const std::vector<Eigen::Matrix<doubl
   const double wz = options.zero_window;
   const double res = options.count_resolution;
   const auto inside = [&](double c, double w) { return c - w >= lo && c + w <= hi; };
+  // (0) the whole sweep must follow the gravity sinusoid.
+  SweepOffset r;
+  bool sinusoid = false;
+  if (Status s = detail::cal_apply_sinusoid_check(detail::cal_sinusoid_check(x, y, wz, res),
+                                                  options, what, joint, r, sinusoid);
+      !s) {
+    return s.error();
+  }
   // (1) interior extremum: start from the largest, then the smallest, of the counts smoothed
   // over +-extremum_window/6 (a noisy flat top would otherwise put the start anywhere on it),
   // among centres whose whole window lies inside the sweep.
@@ -870,7 +1129,6 @@ Expected<SweepOffset> offset_from_extremum(const std::vector<Eigen::Matrix<doubl
                           "peaks, at least " +
                           detail::cal_num(units::to_deg(we)) + " deg beyond it on both sides");
   }
-  SweepOffset r;
   r.joint = joint;
   r.coverage = hi - lo;
   r.q_extremum = q_ext;
@@ -927,7 +1185,7 @@ Expected<SweepOffset> offset_from_extremum(const std::vector<Eigen::Matrix<doubl
   r.offset_std =
       std::abs(gain) * std::sqrt(line.cov(0, 0) + slope * slope * std::max(var_qext, 0.0));
   const bool precise = 3.0 * r.offset_std <= options.offset_tolerance;
-  r.trusted = ratio_ok && extreme_ok && precise;
+  r.trusted = sinusoid && ratio_ok && extreme_ok && precise;
   if (!ratio_ok) {
     r.message += "joint " + std::to_string(joint) + ": slope at q_zero is " +
                  detail::cal_num(r.slope_ratio) +
