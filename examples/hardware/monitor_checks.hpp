@@ -74,7 +74,7 @@ class ComponentLimits {
   /// \brief `sensor_fault` when the sample is not ok or `value` is not finite; `over` when a
   /// component's magnitude exceeds its limit; else `ok`.
   /// \param[in] value  the quantity to check (isolated wrench, torque residual)
-  /// \param[in] sample_ok the sample's status was ok (`SensorStatus::ok()`)
+  /// \param[in] sample_ok the sample's status was ok (`HealthFlags::ok()`)
   /// \param[in] over   the verdict for an exceeded limit (`contact` or `collision`)
   /// \return the verdict and the deciding component
   /// \note Real-time: noexcept, no allocation.

@@ -228,21 +228,21 @@ int parse(int argc, char** argv, Options& o) {
   return -1;
 }
 
-std::string flag_text(const fs::SensorStatus& s, const netft::NetFtCycle& c) {
+std::string flag_text(const fs::HealthFlags& s, const netft::NetFtCycle& c) {
   std::string t;
   const auto add = [&](const std::string& x) { t += (t.empty() ? "" : ", ") + x; };
-  if (s.has(fs::SampleFlag::stale)) {
+  if (s.has(fs::HealthFlag::stale)) {
     add("stale: " + std::string(fs::to_string(c.stale_reason)) +
         (c.lost > 0 ? ", " + std::to_string(c.lost) + " lost" : "") +
         (c.out_of_order > 0 ? ", " + std::to_string(c.out_of_order) + " out of order" : ""));
   }
-  if (s.has(fs::SampleFlag::device_fault)) {
+  if (s.has(fs::HealthFlag::device_fault)) {
     add("device_fault");
   }
-  if (s.has(fs::SampleFlag::saturated)) {
+  if (s.has(fs::HealthFlag::saturated)) {
     add("saturated" + (s.component >= 0 ? " axis " + std::to_string(s.component) : ""));
   }
-  if (s.has(fs::SampleFlag::not_finite)) {
+  if (s.has(fs::HealthFlag::not_finite)) {
     add("not_finite");
   }
   return t;
@@ -422,7 +422,7 @@ int main(int argc, char** argv) {
       break;
     }
     const netft::NetFtCycle c = client->poll(now);
-    const fs::SensorStatus status = wrist->check(c.sample);
+    const fs::HealthFlags status = wrist->check(c.sample);
     // A moving arm updates the state each cycle; this one holds still at q.
     const fs::Vector6 tool_now = wrist->internal(state, fs::Payload{});
     const fs::Vector6 isolated =

@@ -176,7 +176,7 @@ int main(int argc, char** argv) {
       }
     }
     ++samples;
-    const fs::SensorStatus status = sensors.check(s.torque);
+    const fs::HealthFlags status = sensors.check(s.torque);
     rrc::JointVector residual =
         rrc::JointVector::Constant(std::numeric_limits<double>::quiet_NaN());
     if (state.update(s.q)) {

@@ -20,7 +20,7 @@
 namespace hw = forcesense::hardware;
 namespace netft = forcesense::hardware::netft;
 using Catch::Matchers::WithinAbs;
-using forcesense::SampleFlag;
+using forcesense::HealthFlag;
 using forcesense::StaleReason;
 using forcesense::Vector6;
 
@@ -171,7 +171,7 @@ TEST_CASE("a lost record makes the cycle's sample stale and is counted",
   const auto c = client.poll(hw::monotonic_seconds());
   CHECK(c.fresh);
   CHECK_FALSE(c.sample.status.ok());
-  CHECK(c.sample.status.has(SampleFlag::stale));
+  CHECK(c.sample.status.has(HealthFlag::stale));
   CHECK(c.stale_reason == StaleReason::sequence_gap);
   CHECK(c.lost == 1);
   send_record(sensor.socket, to, 5);
@@ -197,7 +197,7 @@ TEST_CASE("repeated and older records are dropped, counted and flag the cycle",
   CHECK(c.out_of_order == 2);
   CHECK(c.sample.sequence == 3);
   CHECK_THAT(c.sample.value(0), WithinAbs(0.003, 1e-15));  // never the stale 9000
-  CHECK(c.sample.status.has(SampleFlag::stale));
+  CHECK(c.sample.status.has(HealthFlag::stale));
   CHECK(c.stale_reason == StaleReason::out_of_order);
 }
 
@@ -209,20 +209,20 @@ TEST_CASE("the device status word sets the sample flags", "[hardware][netft][cli
   REQUIRE(client.wait(1.0));
   const auto bad = client.poll(hw::monotonic_seconds());
   CHECK_FALSE(bad.sample.status.ok());
-  CHECK(bad.sample.status.has(SampleFlag::device_fault));
-  CHECK(bad.sample.status.has(SampleFlag::saturated));
+  CHECK(bad.sample.status.has(HealthFlag::device_fault));
+  CHECK(bad.sample.status.has(HealthFlag::saturated));
   send_record(sensor.socket, to, 2, 0, 0x00010000U);  // latched monitor only: informational
   REQUIRE(client.wait(1.0));
   const auto latched = client.poll(hw::monotonic_seconds());
   CHECK(latched.sample.status.ok());
-  CHECK(latched.sample.status.has(SampleFlag::monitor_latched));
+  CHECK(latched.sample.status.has(HealthFlag::monitor_latched));
   // A fault on a skipped record of the cycle still flags the handed-over sample.
   send_record(sensor.socket, to, 3, 0, 0x00004000U);
   send_record(sensor.socket, to, 4, 0, 0);
   REQUIRE(client.wait(1.0));
   const auto skipped = client.poll(hw::monotonic_seconds());
   CHECK(skipped.sample.sequence == 4);
-  CHECK(skipped.sample.status.has(SampleFlag::device_fault));
+  CHECK(skipped.sample.status.has(HealthFlag::device_fault));
 }
 
 TEST_CASE("a silent sensor is stale after the receive time-out, never ok",
@@ -232,7 +232,7 @@ TEST_CASE("a silent sensor is stale after the receive time-out, never ok",
   // Nothing received yet: stale from the first cycle.
   const auto none = client.poll(0.0);
   CHECK_FALSE(none.fresh);
-  CHECK(none.sample.status.has(SampleFlag::stale));
+  CHECK(none.sample.status.has(HealthFlag::stale));
   send_record(sensor.socket, client_address(client), 1);
   REQUIRE(client.wait(1.0));
   CHECK(client.poll(1.0).sample.status.ok());
@@ -242,7 +242,7 @@ TEST_CASE("a silent sensor is stale after the receive time-out, never ok",
   const auto late = client.poll(1.6);
   CHECK_FALSE(late.fresh);
   CHECK_FALSE(late.sample.status.ok());
-  CHECK(late.sample.status.has(SampleFlag::stale));
+  CHECK(late.sample.status.has(HealthFlag::stale));
   CHECK(late.stale_reason == StaleReason::time_gap);
 }
 
@@ -420,7 +420,7 @@ TEST_CASE("a packet the simulator drops ends in a reported fault, never a stale 
   const auto fault =
       poll_until(client, 3.0, [](const netft::NetFtCycle& c) { return !c.sample.status.ok(); });
   REQUIRE(fault);
-  CHECK(fault->sample.status.has(SampleFlag::stale));
+  CHECK(fault->sample.status.has(HealthFlag::stale));
   CHECK(fault->stale_reason == StaleReason::sequence_gap);
   CHECK(fault->lost == 1);
   CHECK(client.totals().lost == 1);
@@ -436,7 +436,7 @@ TEST_CASE("a silent simulator ends in a stale fault after the time-out",
       poll_until(client, 3.0, [](const netft::NetFtCycle& c) { return !c.sample.status.ok(); });
   REQUIRE(fault);
   CHECK_FALSE(fault->fresh);
-  CHECK(fault->sample.status.has(SampleFlag::stale));
+  CHECK(fault->sample.status.has(HealthFlag::stale));
   CHECK(fault->stale_reason == StaleReason::time_gap);
   CHECK(fault->sample.sequence == 300);  // the last record the simulator sent
 }
@@ -466,8 +466,8 @@ TEST_CASE("status bits raised by the simulator reach the sample as a device faul
   const auto fault =
       poll_until(client, 3.0, [](const netft::NetFtCycle& c) { return !c.sample.status.ok(); });
   REQUIRE(fault);
-  CHECK(fault->sample.status.has(SampleFlag::device_fault));
-  CHECK(fault->sample.status.has(SampleFlag::saturated));
+  CHECK(fault->sample.status.has(HealthFlag::device_fault));
+  CHECK(fault->sample.status.has(HealthFlag::saturated));
 }
 
 TEST_CASE("draining keeps up with 7 kHz where one datagram per cycle falls behind",

@@ -19,7 +19,7 @@ namespace rrc = forcesense::hardware::rrc;
 namespace units = forcesense::units;
 using Catch::Matchers::WithinAbs;
 using Catch::Matchers::WithinRel;
-using forcesense::SampleFlag;
+using forcesense::HealthFlag;
 using rrc::LineError;
 
 namespace {
@@ -136,12 +136,12 @@ TEST_CASE("the decoder flags lost, repeated and late samples and a status word",
   CHECK(s2.torque.sequence == 2);
   CHECK(s2.torque.stamp == 0.02);
   CHECK_THAT(s2.torque.value(0), WithinRel(units::from_inlbf(-150.0), 1e-12));  // offset only
-  CHECK(d->decode(line(4, 0.06)).torque.status.has(SampleFlag::stale));         // 3 lost
-  CHECK(d->decode(line(4, 0.08)).torque.status.has(SampleFlag::stale));         // repeated
-  CHECK(d->decode(line(5, 0.30)).torque.status.has(SampleFlag::stale));         // 0.24 s late
+  CHECK(d->decode(line(4, 0.06)).torque.status.has(HealthFlag::stale));         // 3 lost
+  CHECK(d->decode(line(4, 0.08)).torque.status.has(HealthFlag::stale));         // repeated
+  CHECK(d->decode(line(5, 0.30)).torque.status.has(HealthFlag::stale));         // 0.24 s late
   CHECK(d->decode(line(6, 0.32)).torque.status.ok());
   const auto faulted = d->decode(line(7, 0.34, 0x2));
-  CHECK(faulted.torque.status.has(SampleFlag::device_fault));
+  CHECK(faulted.torque.status.has(HealthFlag::device_fault));
   CHECK_FALSE(faulted.torque.status.ok());
   CHECK(d->guard().lost_total() == 1);
   CHECK(d->is_stale(0.5));

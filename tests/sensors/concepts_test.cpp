@@ -68,7 +68,7 @@ struct NoInternal {
     return ContactMap::Zero();
   }
 
-  fs::SensorStatus check(const Sample& s) const noexcept { return s.status; }
+  fs::HealthFlags check(const Sample& s) const noexcept { return s.status; }
 };
 
 static_assert(!fs::ForceSensor<NoInternal, State>);
@@ -93,7 +93,7 @@ static_assert(!fs::detail::MapsContacts<ContactMapThrows, State>);
 
 // check() is not noexcept.
 struct CheckThrows : ForceSensorArchetype<3> {
-  fs::SensorStatus check(const Sample& s) const { return s.status; }
+  fs::HealthFlags check(const Sample& s) const { return s.status; }
 };
 
 static_assert(!fs::ForceSensor<CheckThrows, State>);
@@ -130,7 +130,7 @@ struct DynamicMeasurement {
     return ContactMap::Zero();
   }
 
-  fs::SensorStatus check(const Sample& s) const noexcept { return s.status; }
+  fs::HealthFlags check(const Sample& s) const noexcept { return s.status; }
 };
 
 static_assert(!fs::detail::FixedSizeColumn<Eigen::VectorXd>);
@@ -164,7 +164,7 @@ static_assert(!fs::ForceSensor<WrongContactMap, State>);
 struct BareSample : ForceSensorArchetype<3> {
   using Sample = Measurement;
 
-  fs::SensorStatus check(const Sample&) const noexcept { return {}; }
+  fs::HealthFlags check(const Sample&) const noexcept { return {}; }
 };
 
 static_assert(!fs::detail::HasSample<BareSample>);
@@ -205,20 +205,20 @@ static_assert(!fs::ContactSkin<SkinTaxelThrows, State>);
 
 TEST_CASE("sample status: fault bits make a sample bad, a latched monitor alone does not",
           "[sensors][concepts]") {
-  fs::SensorStatus s;
+  fs::HealthFlags s;
   CHECK(s.ok());
   CHECK(s.component == -1);
-  s.set(fs::SampleFlag::monitor_latched);
+  s.set(fs::HealthFlag::monitor_latched);
   CHECK(s.ok());
-  CHECK(s.has(fs::SampleFlag::monitor_latched));
-  for (const auto flag : {fs::SampleFlag::saturated, fs::SampleFlag::not_finite,
-                          fs::SampleFlag::device_fault, fs::SampleFlag::stale}) {
-    fs::SensorStatus t;
+  CHECK(s.has(fs::HealthFlag::monitor_latched));
+  for (const auto flag : {fs::HealthFlag::saturated, fs::HealthFlag::not_finite,
+                          fs::HealthFlag::device_fault, fs::HealthFlag::stale}) {
+    fs::HealthFlags t;
     t.set(flag, 2);
     CHECK_FALSE(t.ok());
     CHECK(t.has(flag));
     CHECK(t.component == 2);
-    t.set(fs::SampleFlag::saturated, 4);
+    t.set(fs::HealthFlag::saturated, 4);
     CHECK(t.component == 2);  // the first bad component is kept
   }
 }

@@ -187,11 +187,11 @@ TEST_CASE("skin check() flags saturated and non-finite taxels", "[sensors][conta
   sample.value.setConstant(19.9);
   CHECK(skin->check(sample).ok());
   sample.value(11) = 20.0;
-  CHECK(skin->check(sample).has(fs::SampleFlag::saturated));
+  CHECK(skin->check(sample).has(fs::HealthFlag::saturated));
   CHECK(skin->check(sample).component == 11);
   sample.value(11) = 1.0;
   sample.value(2) = std::numeric_limits<double>::quiet_NaN();
-  CHECK(skin->check(sample).has(fs::SampleFlag::not_finite));
+  CHECK(skin->check(sample).has(fs::HealthFlag::not_finite));
   CHECK(skin->check(sample).component == 2);
 }
 

@@ -190,16 +190,16 @@ TEST_CASE("joint check() flags saturation per joint and NaN; make() refuses a ba
   for (Eigen::Index j = 0; j < Arm::dof; ++j) {
     Sensors::Sample s = sample;
     s.value(j) = -range(j);
-    const fs::SensorStatus st = sensors->check(s);
-    CHECK(st.has(fs::SampleFlag::saturated));
+    const fs::HealthFlags st = sensors->check(s);
+    CHECK(st.has(fs::HealthFlag::saturated));
     CHECK(st.component == static_cast<int>(j));
   }
   Sensors::Sample nan = sample;
   nan.value(3) = std::numeric_limits<double>::infinity();
-  CHECK(sensors->check(nan).has(fs::SampleFlag::not_finite));
+  CHECK(sensors->check(nan).has(fs::HealthFlag::not_finite));
   CHECK(sensors->check(nan).component == 3);
   Sensors::Sample stale = sample;
-  stale.status.set(fs::SampleFlag::stale);
+  stale.status.set(fs::HealthFlag::stale);
   CHECK_FALSE(sensors->check(stale).ok());
   JointVector bad = range;
   bad(4) = std::numeric_limits<double>::quiet_NaN();

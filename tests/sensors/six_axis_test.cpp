@@ -193,23 +193,23 @@ TEST_CASE("wrist check() flags saturation per axis, NaN values and stamps, and k
   for (Eigen::Index axis = 0; axis < 6; ++axis) {
     Wrist::Sample s = sample;
     s.value(axis) = (axis % 2 == 0 ? 1.0 : -1.0) * wrist->range()(axis);  // exactly at range
-    const fs::SensorStatus st = wrist->check(s);
+    const fs::HealthFlags st = wrist->check(s);
     CHECK_FALSE(st.ok());
-    CHECK(st.has(fs::SampleFlag::saturated));
+    CHECK(st.has(fs::HealthFlag::saturated));
     CHECK(st.component == static_cast<int>(axis));
   }
   Wrist::Sample nan = sample;
   nan.value(4) = std::numeric_limits<double>::quiet_NaN();
-  const fs::SensorStatus st_nan = wrist->check(nan);
-  CHECK(st_nan.has(fs::SampleFlag::not_finite));
-  CHECK_FALSE(st_nan.has(fs::SampleFlag::saturated));
+  const fs::HealthFlags st_nan = wrist->check(nan);
+  CHECK(st_nan.has(fs::HealthFlag::not_finite));
+  CHECK_FALSE(st_nan.has(fs::HealthFlag::saturated));
   CHECK(st_nan.component == 4);
   Wrist::Sample inf_stamp = sample;
   inf_stamp.stamp = std::numeric_limits<double>::infinity();
-  CHECK(wrist->check(inf_stamp).has(fs::SampleFlag::not_finite));
+  CHECK(wrist->check(inf_stamp).has(fs::HealthFlag::not_finite));
   Wrist::Sample device = sample;
   device.status = fs::netft_status_flags(0x80000000U);
-  CHECK(wrist->check(device).has(fs::SampleFlag::device_fault));
+  CHECK(wrist->check(device).has(fs::HealthFlag::device_fault));
   CHECK_FALSE(wrist->check(device).ok());
   // The default sensor has no range: nothing saturates.
   Wrist::Sample big = sample;
@@ -221,15 +221,15 @@ TEST_CASE("Net F/T status words map to flags: a latched monitor alone is not a f
           "[sensors][six_axis]") {
   CHECK(fs::netft_status_flags(0U).ok());
   CHECK(fs::netft_status_flags(0U).bits == 0U);
-  const fs::SensorStatus latched = fs::netft_status_flags(0x00010000U);
+  const fs::HealthFlags latched = fs::netft_status_flags(0x00010000U);
   CHECK(latched.ok());
-  CHECK(latched.has(fs::SampleFlag::monitor_latched));
-  const fs::SensorStatus sat = fs::netft_status_flags(0x80020000U);
-  CHECK(sat.has(fs::SampleFlag::saturated));
-  CHECK(sat.has(fs::SampleFlag::device_fault));
+  CHECK(latched.has(fs::HealthFlag::monitor_latched));
+  const fs::HealthFlags sat = fs::netft_status_flags(0x80020000U);
+  CHECK(sat.has(fs::HealthFlag::saturated));
+  CHECK(sat.has(fs::HealthFlag::device_fault));
   for (const std::uint32_t word : {0x80000000U, 0x00100000U, 0x00004000U, 0x00000001U}) {
     CHECK_FALSE(fs::netft_status_flags(word).ok());
-    CHECK(fs::netft_status_flags(word).has(fs::SampleFlag::device_fault));
+    CHECK(fs::netft_status_flags(word).has(fs::HealthFlag::device_fault));
   }
   CHECK_FALSE(fs::netft_status_flags(0x00010001U).ok());
 }

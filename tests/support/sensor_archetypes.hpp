@@ -29,7 +29,7 @@ struct ForceSensorArchetype {
     return ContactMap::Zero();
   }
 
-  SensorStatus check(const Sample& sample) const noexcept { return sample.status; }
+  HealthFlags check(const Sample& sample) const noexcept { return sample.status; }
 };
 
 /// Models SixAxisSensor.

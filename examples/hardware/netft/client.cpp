@@ -72,7 +72,7 @@ NetFtCycle NetFtClient::poll(double now) noexcept {
   // Kernel arrival stamps (CLOCK_REALTIME) mapped onto the caller's clock, so that gaps are
   // judged between arrivals: a late control cycle does not make a streaming sensor look silent.
   const double to_caller = now - realtime_seconds();
-  SensorStatus flags;
+  HealthFlags flags;
   Vector6 sum = Vector6::Zero();
   Vector6 newest = Vector6::Zero();
   std::uint32_t newest_seq = 0;
@@ -106,14 +106,14 @@ NetFtCycle NetFtClient::poll(double now) noexcept {
       continue;
     }
     ++c.received;
-    const SensorStatus device = netft_status_flags(p.record.status);
+    const HealthFlags device = netft_status_flags(p.record.status);
     flags.bits |= device.bits;
     double stamp = d.arrival_realtime + to_caller;
     stamp = stamp < now ? stamp : now;
     const StaleCheck check = guard_.check(p.record.rdt_sequence, stamp);
     c.lost += check.lost;
     if (!check.ok()) {
-      flags.set(SampleFlag::stale);
+      flags.set(HealthFlag::stale);
       if (c.stale_reason == StaleReason::none) {
         c.stale_reason = check.reason;
       }
@@ -146,7 +146,7 @@ NetFtCycle NetFtClient::poll(double now) noexcept {
   // Flags describe this cycle only; a silent cycle past the time-out is stale.
   last_.status = flags;
   if (!c.fresh && guard_.is_stale(now)) {
-    last_.status.set(SampleFlag::stale);
+    last_.status.set(HealthFlag::stale);
     if (c.stale_reason == StaleReason::none) {
       c.stale_reason = StaleReason::time_gap;
     }

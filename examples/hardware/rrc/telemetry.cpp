@@ -223,10 +223,10 @@ RrcSample TelemetryDecoder::decode(const TelemetryLine& line) noexcept {
   s.torque.sequence = line.sequence;
   last_ = guard_.check(line.sequence, line.stamp);
   if (!last_.ok()) {
-    s.torque.status.set(SampleFlag::stale);
+    s.torque.status.set(HealthFlag::stale);
   }
   if (line.status != 0) {
-    s.torque.status.set(SampleFlag::device_fault);
+    s.torque.status.set(HealthFlag::device_fault);
   }
   return s;
 }
@@ -236,8 +236,8 @@ RrcSample TelemetryDecoder::bad_line(double stamp) noexcept {
   s.q.setConstant(std::numeric_limits<double>::quiet_NaN());
   s.torque.value.setConstant(std::numeric_limits<double>::quiet_NaN());
   s.torque.stamp = stamp;
-  s.torque.status.set(SampleFlag::device_fault);
-  s.torque.status.set(SampleFlag::not_finite);
+  s.torque.status.set(HealthFlag::device_fault);
+  s.torque.status.set(HealthFlag::not_finite);
   return s;
 }
 

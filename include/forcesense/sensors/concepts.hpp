@@ -34,7 +34,7 @@
 ///   - `check(sample)` never passes a sample with a NaN/Inf value or time stamp, or a component
 ///     at or beyond the sensor's range; it keeps every flag the transport already set. It has
 ///     no history, so staleness is judged by `StaleGuard` (signal/filters.hpp), whose fault the
-///     transport records as `SampleFlag::stale`.
+///     transport records as `HealthFlag::stale`.
 ///   - Per-cycle members (`internal`, `contact_map`, `check`) are `noexcept`, allocate nothing and
 ///     use fixed-size types only.
 #pragma once
@@ -46,58 +46,10 @@
 #include <Eigen/Core>
 
 #include <forcesense/chain/dynamics.hpp>
+#include <forcesense/core/health.hpp>
 #include <forcesense/core/spatial.hpp>
 
 namespace forcesense {
-
-/// \brief One status bit of a sensor sample. Combine into `SensorStatus::bits`.
-enum class SampleFlag : std::uint32_t {
-  saturated = 1U << 0U,        ///< a component reached its range (or the device said so)
-  not_finite = 1U << 1U,       ///< a component or the time stamp is NaN or Inf
-  device_fault = 1U << 2U,     ///< the device or transport reported an error
-  stale = 1U << 3U,            ///< sequence or time stamp out of order or late (`StaleGuard`)
-  monitor_latched = 1U << 4U,  ///< a device-side monitor condition is latched (informational)
-};
-
-/// \brief Status of one sample: flag bits plus the first component that failed a check.
-///
-/// Invariant: `ok()` is true only when every set bit is in `harmless_mask`. `monitor_latched`
-/// alone does not make a sample bad (ATI Net F/T: a latched threshold monitor is a
-/// user-configured event, not a transducer fault); `saturated`, `not_finite`, `device_fault`,
-/// `stale` and any bit that is not a `SampleFlag` (for example one set by a newer transport or
-/// corrupted in transit) make it bad: a bit this code does not know cannot be shown harmless.
-struct SensorStatus {
-  /// \brief The known bits that make a sample unusable.
-  static constexpr std::uint32_t fault_mask = static_cast<std::uint32_t>(SampleFlag::saturated) |
-                                              static_cast<std::uint32_t>(SampleFlag::not_finite) |
-                                              static_cast<std::uint32_t>(SampleFlag::device_fault) |
-                                              static_cast<std::uint32_t>(SampleFlag::stale);
-
-  /// \brief The only bits that may be set in an ok sample (informational flags).
-  static constexpr std::uint32_t harmless_mask =
-      static_cast<std::uint32_t>(SampleFlag::monitor_latched);
-
-  std::uint32_t bits = 0;  ///< OR of `SampleFlag` values
-  int component = -1;      ///< index of the first component found bad by a check; -1 if none
-
-  /// \brief True when no bit outside `harmless_mask` is set (no fault flag, no unknown bit).
-  [[nodiscard]] constexpr bool ok() const noexcept { return (bits & ~harmless_mask) == 0U; }
-
-  /// \brief True when flag `f` is set.
-  [[nodiscard]] constexpr bool has(SampleFlag f) const noexcept {
-    return (bits & static_cast<std::uint32_t>(f)) != 0U;
-  }
-
-  /// \brief Sets flag `f`; records `index` as the bad component if none was recorded yet.
-  /// \param[in] f     the flag
-  /// \param[in] index component index (0-based), or -1 when the flag is not about one component
-  constexpr void set(SampleFlag f, int index = -1) noexcept {
-    bits |= static_cast<std::uint32_t>(f);
-    if (component < 0 && index >= 0) {
-      component = index;
-    }
-  }
-};
 
 /// \brief One sensor sample: a measurement in the policy's SI units and frame, with metadata.
 /// \tparam M the policy's fixed-size `Measurement` type
@@ -108,7 +60,7 @@ struct SensorSample {
   std::uint32_t sequence = 0;  ///< sample counter from the device or transport (uint32 and
                                ///< wrapping, as ATI RDT; `StaleGuard` in signal/filters.hpp
                                ///< checks it and the stamp, and its verdict sets `stale`)
-  SensorStatus status{};       ///< flags already set by the transport (device status word, ...)
+  HealthFlags status{};        ///< flags already set by the transport (device status word, ...)
 };
 
 /// \brief A tactile element of a contact skin. Geometry is fixed to one body of the chain.
@@ -176,7 +128,7 @@ concept MapsContacts = requires(const S& s, const State& state, int body, const 
 /// `s.check(sample)` flags non-finite and saturated samples, `noexcept`.
 template <class S>
 concept ChecksSamples = requires(const S& s, const typename S::Sample& sample) {
-  { s.check(sample) } -> std::same_as<SensorStatus>;
+  { s.check(sample) } -> std::same_as<HealthFlags>;
   requires noexcept(s.check(sample));
 };
 
@@ -217,7 +169,7 @@ concept TaxelGeometry = requires(const S& s, int i, int body, const Vector3& p_b
 ///   - `s.contact_map(state, body, p_body) -> S::ContactMap`, `noexcept`: `M * f_base` is the
 ///     change in the reading caused by a pure force `f_base` [N, base-frame axes] acting at the
 ///     point `p_body` [m] fixed on body `body` (0 base, 1..dof links, dof+1 flange, dof+2 tool);
-///   - `s.check(sample) -> SensorStatus`, `noexcept`: the transport's flags plus `not_finite`
+///   - `s.check(sample) -> HealthFlags`, `noexcept`: the transport's flags plus `not_finite`
 ///     and `saturated` found in the sample.
 ///
 /// Semantic requirements: see the file comment (superposition, gravity as a force at the CoG,

@@ -119,17 +119,17 @@ class JointTorqueSensors {
   /// \param[in] sample the sample to check
   /// \return its status
   /// \note Real-time: noexcept, no allocation.
-  [[nodiscard]] SensorStatus check(const Sample& sample) const noexcept {
-    SensorStatus s = sample.status;
+  [[nodiscard]] HealthFlags check(const Sample& sample) const noexcept {
+    HealthFlags s = sample.status;
     if (!std::isfinite(sample.stamp)) {
-      s.set(SampleFlag::not_finite);
+      s.set(HealthFlag::not_finite);
     }
     for (Eigen::Index i = 0; i < size; ++i) {
       const double v = sample.value(i);
       if (!std::isfinite(v)) {
-        s.set(SampleFlag::not_finite, static_cast<int>(i));
+        s.set(HealthFlag::not_finite, static_cast<int>(i));
       } else if (std::abs(v) >= limit_(i)) {
-        s.set(SampleFlag::saturated, static_cast<int>(i));
+        s.set(HealthFlag::saturated, static_cast<int>(i));
       }
     }
     return s;

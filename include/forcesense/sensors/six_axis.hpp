@@ -76,18 +76,18 @@ struct ToolLoad {
 /// \param[in] status_word the RDT record's `status` field (host byte order)
 /// \return the flags to OR into `SensorSample::status`
 /// \note Real-time: noexcept, no allocation.
-constexpr SensorStatus netft_status_flags(std::uint32_t status_word) noexcept {
+constexpr HealthFlags netft_status_flags(std::uint32_t status_word) noexcept {
   constexpr std::uint32_t monitor_latched = 0x00010000U;
   constexpr std::uint32_t saturation = 0x00020000U;
-  SensorStatus s;
+  HealthFlags s;
   if ((status_word & monitor_latched) != 0U) {
-    s.set(SampleFlag::monitor_latched);
+    s.set(HealthFlag::monitor_latched);
   }
   if ((status_word & ~monitor_latched) != 0U) {
-    s.set(SampleFlag::device_fault);
+    s.set(HealthFlag::device_fault);
   }
   if ((status_word & saturation) != 0U) {
-    s.set(SampleFlag::saturated);
+    s.set(HealthFlag::saturated);
   }
   return s;
 }
@@ -279,17 +279,17 @@ class SixAxisWrist {
   /// \param[in] sample the sample to check
   /// \return its status; `ok()` false when any fault bit is set
   /// \note Real-time: noexcept, no allocation. Staleness needs history: see signal/filters.hpp.
-  [[nodiscard]] SensorStatus check(const Sample& sample) const noexcept {
-    SensorStatus s = sample.status;
+  [[nodiscard]] HealthFlags check(const Sample& sample) const noexcept {
+    HealthFlags s = sample.status;
     if (!std::isfinite(sample.stamp)) {
-      s.set(SampleFlag::not_finite);
+      s.set(HealthFlag::not_finite);
     }
     for (Eigen::Index i = 0; i < size; ++i) {
       const double v = sample.value(i);
       if (!std::isfinite(v)) {
-        s.set(SampleFlag::not_finite, static_cast<int>(i));
+        s.set(HealthFlag::not_finite, static_cast<int>(i));
       } else if (std::abs(v) >= limit_(i)) {
-        s.set(SampleFlag::saturated, static_cast<int>(i));
+        s.set(HealthFlag::saturated, static_cast<int>(i));
       }
     }
     return s;
