@@ -19,6 +19,7 @@
 #include <cstddef>
 #include <memory>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -98,7 +99,9 @@ struct Workload {
     }
     for (std::size_t i = 0; i < cached_states; ++i) {
       cached.emplace_back(chain);
-      cached.back().update(q[i]);
+      if (!cached.back().update(q[i])) {
+        throw std::runtime_error("benchmark setup: non-finite joint sample");
+      }
     }
 #if FORCESENSE_HAVE_KDL
     kdl = std::make_unique<KdlWorkload>(ft::make_kdl_model(chain, payload, ft::KdlLayout::compact),
@@ -147,7 +150,8 @@ struct FkKernel {
 struct JacobianKernel {
   template <class W>
   static void run(const typename W::State& s, W& w, std::size_t) {
-    fs::jacobian(s, W::Arm::flange, fs::Vector3::Zero(), w.J);
+    const bool ok = fs::jacobian(s, W::Arm::flange, fs::Vector3::Zero(), w.J);
+    benchmark::DoNotOptimize(ok);
     benchmark::DoNotOptimize(w.J);
   }
 };
@@ -155,7 +159,8 @@ struct JacobianKernel {
 struct GravityKernel {
   template <class W>
   static void run(const typename W::State& s, W& w, std::size_t) {
-    fs::gravity_torques(s, w.g, w.payload, w.tau);
+    const bool ok = fs::gravity_torques(s, w.g, w.payload, w.tau);
+    benchmark::DoNotOptimize(ok);
     benchmark::DoNotOptimize(w.tau);
   }
 };
@@ -163,7 +168,8 @@ struct GravityKernel {
 struct RneaKernel {
   template <class W>
   static void run(const typename W::State& s, W& w, std::size_t i) {
-    fs::inverse_dynamics(s, w.qd[i], w.qdd[i], w.g, w.payload, w.tau);
+    const bool ok = fs::inverse_dynamics(s, w.qd[i], w.qdd[i], w.g, w.payload, w.tau);
+    benchmark::DoNotOptimize(ok);
     benchmark::DoNotOptimize(w.tau);
   }
 };
@@ -171,7 +177,9 @@ struct RneaKernel {
 struct JtFKernel {
   template <class W>
   static void run(const typename W::State& s, W& w, std::size_t) {
-    fs::joint_torques_from_wrench(s, W::Arm::flange, fs::Vector3::Zero(), w.wrench, w.tau);
+    const bool ok =
+        fs::joint_torques_from_wrench(s, W::Arm::flange, fs::Vector3::Zero(), w.wrench, w.tau);
+    benchmark::DoNotOptimize(ok);
     benchmark::DoNotOptimize(w.tau);
   }
 };

@@ -4,6 +4,8 @@
 
 #include <forcesense/chain/chain.hpp>
 #include <forcesense/chain/dh.hpp>
+#include <forcesense/chain/dh_rows.hpp>
 #include <forcesense/chain/dynamics.hpp>
 #include <forcesense/chain/kinematics.hpp>
+#include <forcesense/chain/payload.hpp>
 #include <forcesense/chain/state.hpp>

@@ -296,53 +296,99 @@ TEST_CASE("RNEA is consistent with gravity, the Jacobian mass matrix and the pow
   check_rnea<fs::Chain<fs::robots::BarrettBh8Finger<1>>>(rng, false);
 }
 
-TEST_CASE("dynamics functions write zeros and return false on invalid state or non-finite input",
+TEST_CASE("dynamics functions fill NaN and return false on invalid state or non-finite input",
           "[chain][dynamics][failsafe]") {
   using Arm = fs::Chain<fs::robots::FrankaPanda>;
-  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  const auto all_nan = [](const auto& m) { return m.array().isNaN().all(); };
   fs::ChainState<Arm> s;
   Arm::JointVector tau = Arm::JointVector::Ones();
   const Arm::JointVector zero = Arm::JointVector::Zero();
   const fs::Vector3 g = Arm::gravity_base();
+  const fs::Payload payload{1.5, fs::Vector3(0.0, 0.0, 0.05)};
+  const fs::Wrench wrench{fs::Vector3::UnitX(), fs::Vector3::UnitY()};
 
-  SECTION("invalid state") {
-    CHECK_FALSE(fs::gravity_torques(s, tau));
-    CHECK(tau.isZero(0.0));
-    tau.setOnes();
-    CHECK_FALSE(fs::joint_torques_from_force(s, Arm::flange, fs::Vector3::Zero(),
-                                             fs::Vector3::UnitX(), tau));
-    CHECK(tau.isZero(0.0));
-    tau.setOnes();
-    CHECK_FALSE(
-        fs::joint_torques_from_wrench(s, Arm::flange, fs::Vector3::Zero(),
-                                      fs::Wrench{fs::Vector3::UnitX(), fs::Vector3::UnitY()}, tau));
-    CHECK(tau.isZero(0.0));
-    tau.setOnes();
-    CHECK_FALSE(fs::inverse_dynamics(s, zero, zero, g, fs::Payload{}, tau));
-    CHECK(tau.isZero(0.0));
+  const auto check_all_fail = [&](const fs::ChainState<Arm>& state) {
+    // Every kernel, including loads on the base (no joint moves it) and on the first link.
+    for (const int body : {static_cast<int>(Arm::base), 1, static_cast<int>(Arm::flange)}) {
+      tau.setOnes();
+      CHECK_FALSE(fs::gravity_torques(state, tau));
+      CHECK(all_nan(tau));
+      tau.setOnes();
+      CHECK_FALSE(fs::gravity_torques(state, g, payload, tau));
+      CHECK(all_nan(tau));
+      tau.setOnes();
+      CHECK_FALSE(fs::joint_torques_from_force(state, body, fs::Vector3::Zero(),
+                                               fs::Vector3::UnitX(), tau));
+      CHECK(all_nan(tau));
+      tau.setOnes();
+      CHECK_FALSE(fs::joint_torques_from_wrench(state, body, fs::Vector3::Zero(), wrench, tau));
+      CHECK(all_nan(tau));
+      tau.setOnes();
+      CHECK_FALSE(fs::inverse_dynamics(state, zero, zero, g, payload, tau));
+      CHECK(all_nan(tau));
+    }
+  };
+
+  SECTION("a new state") {
+    check_all_fail(s);
+  }
+  SECTION("a state whose last update failed") {
+    REQUIRE(s.update(Arm::JointVector::Constant(0.3)));
+    Arm::JointVector bad = Arm::JointVector::Constant(0.3);
+    bad[4] = inf;
+    CHECK_FALSE(s.update(bad));
+    check_all_fail(s);
   }
   SECTION("non-finite inputs on a valid state") {
     REQUIRE(s.update(Arm::JointVector::Constant(0.3)));
-    CHECK_FALSE(fs::gravity_torques(s, fs::Vector3(0, nan, 0), fs::Payload{}, tau));
-    CHECK(tau.isZero(0.0));
+    const double bad_value =
+        GENERATE(std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
+                 -std::numeric_limits<double>::infinity());
+    const fs::Vector3 bad3(0.0, bad_value, 0.0);
+    Arm::JointVector bad = zero;
+    bad[5] = bad_value;
+
+    CHECK_FALSE(fs::gravity_torques(s, bad3, fs::Payload{}, tau));
+    CHECK(all_nan(tau));
     tau.setOnes();
-    CHECK_FALSE(fs::gravity_torques(s, g, fs::Payload{nan, fs::Vector3::Zero()}, tau));
-    CHECK(tau.isZero(0.0));
+    CHECK_FALSE(fs::gravity_torques(s, g, fs::Payload{bad_value, fs::Vector3::Zero()}, tau));
+    CHECK(all_nan(tau));
+    tau.setOnes();
+    CHECK_FALSE(fs::gravity_torques(s, g, fs::Payload{1.0, bad3}, tau));
+    CHECK(all_nan(tau));
+    tau.setOnes();
+    CHECK_FALSE(fs::joint_torques_from_force(s, 4, fs::Vector3::Zero(), bad3, tau));
+    CHECK(all_nan(tau));
+    tau.setOnes();
+    CHECK_FALSE(fs::joint_torques_from_force(s, 4, bad3, fs::Vector3::UnitX(), tau));
+    CHECK(all_nan(tau));
+    tau.setOnes();
+    CHECK_FALSE(fs::joint_torques_from_wrench(s, 4, fs::Vector3::Zero(),
+                                              fs::Wrench{fs::Vector3::Zero(), bad3}, tau));
+    CHECK(all_nan(tau));
+    tau.setOnes();
+    CHECK_FALSE(fs::joint_torques_from_wrench(s, 4, fs::Vector3::Zero(),
+                                              fs::Wrench{bad3, fs::Vector3::Zero()}, tau));
+    CHECK(all_nan(tau));
+    tau.setOnes();
+    CHECK_FALSE(fs::joint_torques_from_wrench(s, 4, bad3, wrench, tau));
+    CHECK(all_nan(tau));
+    tau.setOnes();
+    CHECK_FALSE(fs::inverse_dynamics(s, bad, zero, g, payload, tau));
+    CHECK(all_nan(tau));
+    tau.setOnes();
+    CHECK_FALSE(fs::inverse_dynamics(s, zero, bad, g, payload, tau));
+    CHECK(all_nan(tau));
+    tau.setOnes();
+    CHECK_FALSE(fs::inverse_dynamics(s, zero, zero, bad3, payload, tau));
+    CHECK(all_nan(tau));
     tau.setOnes();
     CHECK_FALSE(
-        fs::joint_torques_from_force(s, 4, fs::Vector3::Zero(), fs::Vector3(nan, 0.0, 0.0), tau));
-    CHECK(tau.isZero(0.0));
+        fs::inverse_dynamics(s, zero, zero, g, fs::Payload{bad_value, fs::Vector3::Zero()}, tau));
+    CHECK(all_nan(tau));
     tau.setOnes();
-    CHECK_FALSE(fs::joint_torques_from_wrench(
-        s, 4, fs::Vector3::Zero(), fs::Wrench{fs::Vector3::Zero(), fs::Vector3(0, 0, nan)}, tau));
-    CHECK(tau.isZero(0.0));
-    tau.setOnes();
-    Arm::JointVector bad = zero;
-    bad[5] = std::numeric_limits<double>::infinity();
-    CHECK_FALSE(fs::inverse_dynamics(s, bad, zero, g, fs::Payload{}, tau));
-    CHECK(tau.isZero(0.0));
-    tau.setOnes();
-    CHECK_FALSE(fs::inverse_dynamics(s, zero, bad, g, fs::Payload{}, tau));
-    CHECK(tau.isZero(0.0));
+    CHECK_FALSE(fs::inverse_dynamics(s, zero, zero, g, fs::Payload{1.0, bad3}, tau));
+    CHECK(all_nan(tau));
   }
 }

@@ -205,16 +205,16 @@ TEMPLATE_TEST_CASE(
     for (int b = 1; b < Arm::body_count; ++b) {
       const fs::Vector3 p = ft::random_point(rng, 0.3);  // on body b, in its frame [m]
       const typename Arm::Jacobian J_ref = split.jacobian(q, b, p);
-      fs::jacobian(state, b, p, J, fs::Frame::base);
+      REQUIRE(fs::jacobian(state, b, p, J, fs::Frame::base));
       base.add(J, J_ref, c, b);
       base_compact.add(J, compact.jacobian(q, b, p), c, b);
-      fs::jacobian(state, b, p, J, fs::Frame::world);
+      REQUIRE(fs::jacobian(state, b, p, J, fs::Frame::world));
       world.add(J, split.jacobian_in(chain.T_world_base.linear(), q, b, p), c, b);
 
       const fs::Wrench w{ft::random_point(rng, 50.0), ft::random_point(rng, 5.0)};  // N, N m
-      fs::joint_torques_from_wrench(state, b, p, w, tau);
+      REQUIRE(fs::joint_torques_from_wrench(state, b, p, w, tau));
       jtw.add(tau, (J_ref.transpose() * w.to_vector_fn()).eval(), c, b);
-      fs::joint_torques_from_force(state, b, p, w.force, tau);
+      REQUIRE(fs::joint_torques_from_force(state, b, p, w.force, tau));
       jtf.add(tau, (J_ref.template topRows<3>().transpose() * w.force).eval(), c, b);
     }
   }
@@ -240,14 +240,14 @@ TEMPLATE_TEST_CASE("gravity torques agree with KDL's ChainDynParam::JntToGravity
   for (int c = 0; c < configurations; ++c) {
     const typename Arm::JointVector q = ft::random_joint_positions<Arm>(rng);
     REQUIRE(state.update(q));
-    fs::gravity_torques(state, chain.gravity_base(), fs::Payload{}, tau);
+    REQUIRE(fs::gravity_torques(state, chain.gravity_base(), fs::Payload{}, tau));
     documented.add(tau, plain.gravity_torques(q), c);
 
     const fs::Vector3 g = fs::units::standard_gravity * ft::random_unit_vector(rng);
     const fs::Payload payload = ft::random_payload(rng);
     ft::KdlReference<Arm> split(chain, g, payload, ft::KdlLayout::split);
     ft::KdlReference<Arm> compact(chain, g, payload, ft::KdlLayout::compact);
-    fs::gravity_torques(state, g, payload, tau);
+    REQUIRE(fs::gravity_torques(state, g, payload, tau));
     loaded.add(tau, split.gravity_torques(q), c);
     loaded_compact.add(tau, compact.gravity_torques(q), c);
   }
@@ -273,7 +273,7 @@ TEMPLATE_TEST_CASE("inverse dynamics agrees with KDL's ChainIdSolver_RNE",
     const fs::Vector3 g = fs::units::standard_gravity * ft::random_unit_vector(rng);
     const fs::Payload payload = ft::random_payload(rng);
     REQUIRE(state.update(q));
-    fs::inverse_dynamics(state, qd, qdd, g, payload, tau);
+    REQUIRE(fs::inverse_dynamics(state, qd, qdd, g, payload, tau));
     ft::KdlReference<Arm> split(chain, g, payload, ft::KdlLayout::split);
     ft::KdlReference<Arm> compact(chain, g, payload, ft::KdlLayout::compact);
     split_agreement.add(tau, split.inverse_dynamics(q, qd, qdd), c);

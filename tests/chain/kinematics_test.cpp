@@ -143,23 +143,46 @@ TEST_CASE("point_position maps body points to base and world coordinates", "[cha
   }
 }
 
-TEST_CASE("an invalid state or a non-finite point gives a zero Jacobian and false",
+TEST_CASE("an invalid state or a non-finite point gives NaN poses, points and Jacobians and false",
           "[chain][kinematics][failsafe]") {
   using Arm = fs::Chain<fs::robots::FrankaPanda>;
-  fs::ChainState<Arm> s;
+  const auto all_nan = [](const auto& m) { return m.array().isNaN().all(); };
+  Arm arm;
+  arm.T_world_base.translation() = fs::Vector3(0.1, 0.2, 0.3);
+  fs::ChainState<Arm> s(arm);
   Arm::Jacobian J = Arm::Jacobian::Ones();
-  CHECK_FALSE(fs::jacobian(s, Arm::flange, fs::Vector3::Zero(), J));
-  CHECK(J.isZero(0.0));
-  REQUIRE(s.update(Arm::JointVector::Constant(0.2)));
-  J.setOnes();
-  const fs::Vector3 nan_point(std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0);
-  CHECK_FALSE(fs::jacobian(s, Arm::flange, nan_point, J, fs::Frame::world));
-  CHECK(J.isZero(0.0));
-  CHECK(fs::point_position(s, Arm::flange, nan_point).isZero(0.0));
-  Arm::JointVector q = Arm::JointVector::Zero();
-  q[2] = std::numeric_limits<double>::quiet_NaN();
-  CHECK_FALSE(s.update(q));
-  J.setOnes();
-  CHECK_FALSE(fs::jacobian(s, Arm::tool, fs::Vector3(0.1, 0.0, 0.0), J));
-  CHECK(J.isZero(0.0));
+  SECTION("a new state") {
+    CHECK_FALSE(fs::jacobian(s, Arm::flange, fs::Vector3::Zero(), J));
+    CHECK(all_nan(J));
+    J.setOnes();
+    CHECK_FALSE(fs::jacobian(s, 2, fs::Vector3::Zero(), J, fs::Frame::world));
+    CHECK(all_nan(J));  // columns beyond the body too: nothing reads as "no motion"
+    CHECK(all_nan(fs::point_position(s, Arm::flange, fs::Vector3::Zero())));
+    CHECK(all_nan(fs::point_position(s, Arm::flange, fs::Vector3::Zero(), fs::Frame::world)));
+    CHECK(all_nan(fs::forward_kinematics(s, Arm::tool).translation()));
+    CHECK(all_nan(fs::forward_kinematics(s, Arm::base).linear()));
+  }
+  SECTION("a non-finite point on a valid state") {
+    REQUIRE(s.update(Arm::JointVector::Constant(0.2)));
+    const double bad =
+        GENERATE(std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity());
+    const fs::Vector3 bad_point(0.0, bad, 0.0);
+    CHECK_FALSE(fs::jacobian(s, Arm::flange, bad_point, J, fs::Frame::world));
+    CHECK(all_nan(J));
+    J.setOnes();
+    CHECK_FALSE(fs::jacobian(s, Arm::flange, bad_point, J));
+    CHECK(all_nan(J));
+    CHECK(all_nan(fs::point_position(s, Arm::flange, bad_point)));
+    CHECK(all_nan(fs::point_position(s, Arm::flange, bad_point, fs::Frame::world)));
+  }
+  SECTION("a failed update after a good one") {
+    REQUIRE(s.update(Arm::JointVector::Constant(0.2)));
+    Arm::JointVector q = Arm::JointVector::Zero();
+    q[2] = std::numeric_limits<double>::quiet_NaN();
+    CHECK_FALSE(s.update(q));
+    CHECK_FALSE(fs::jacobian(s, Arm::tool, fs::Vector3(0.1, 0.0, 0.0), J));
+    CHECK(all_nan(J));
+    CHECK(all_nan(fs::point_position(s, 3, fs::Vector3(0.1, 0.0, 0.0))));
+    CHECK(all_nan(fs::forward_kinematics(s, Arm::flange).translation()));
+  }
 }

@@ -18,17 +18,27 @@ namespace {
 
 using Planar = fs::Chain<ft::Planar2>;
 
+template <class M>
+bool all_nan(const Eigen::MatrixBase<M>& m) {
+  return m.array().isNaN().all();
+}
+
+// The fail-safe of an invalid state: everything downstream reads NaN, never the identity.
 template <class ChainT>
 void check_fail_safe(const fs::ChainState<ChainT>& s) {
   CHECK_FALSE(s.valid());
-  CHECK(s.q().isZero(0.0));
+  CHECK(all_nan(s.q()));
   for (int b = 0; b < ChainT::body_count; ++b) {
-    CHECK(s.T_base_body(b).matrix() == Eigen::Matrix4d::Identity());
+    CHECK(all_nan(s.T_base_body(b).linear()));
+    CHECK(all_nan(s.T_base_body(b).translation()));
+    CHECK(s.T_base_body(b).matrix().row(3) == Eigen::RowVector4d(0, 0, 0, 1));
+    CHECK(all_nan(s.T_world_body(b).linear()));
+    CHECK(all_nan(s.T_world_body(b).translation()));
   }
   for (int i = 1; i <= ChainT::dof; ++i) {
-    CHECK(s.axis_base(i) == fs::Vector3::UnitZ());
-    CHECK(s.origin_base(i).isZero(0.0));
-    CHECK(s.cog_base(i).isZero(0.0));
+    CHECK(all_nan(s.axis_base(i)));
+    CHECK(all_nan(s.origin_base(i)));
+    CHECK(all_nan(s.cog_base(i)));
   }
 }
 
@@ -83,13 +93,12 @@ TEST_CASE("the tool and the mount compose with the flange as rigid transforms", 
   CHECK(s.chain().T_world_base.isApprox(new_mount));
 }
 
-TEST_CASE("a new state is invalid and reads as the fail-safe identity until updated",
-          "[chain][state][failsafe]") {
+TEST_CASE("a new state is invalid and reads as NaN until updated", "[chain][state][failsafe]") {
   const fs::ChainState<fs::Chain<fs::robots::RrcK1207i>> s;
   check_fail_safe(s);
 }
 
-TEST_CASE("a NaN or Inf joint vector makes update return false and leaves finite fail-safe output",
+TEST_CASE("a NaN or Inf joint vector makes update return false and every pose, axis and CoG NaN",
           "[chain][state][failsafe]") {
   using Arm = fs::Chain<fs::robots::SchunkLwa3>;
   fs::ChainState<Arm> s;
@@ -103,11 +112,38 @@ TEST_CASE("a NaN or Inf joint vector makes update return false and leaves finite
   q[bad_joint] = bad;
   CHECK_FALSE(s.update(q));
   check_fail_safe(s);
-  // A finite vector afterwards brings the state back.
+  // A finite vector afterwards brings the state back, exactly as a fresh state would read it.
   q[bad_joint] = 0.1;
   CHECK(s.update(q));
   CHECK(s.valid());
   CHECK(s.q() == q);
+  fs::ChainState<Arm> fresh;
+  REQUIRE(fresh.update(q));
+  CHECK(s.T_base_body(0).matrix() == Eigen::Matrix4d::Identity());
+  for (int b = 0; b < Arm::body_count; ++b) {
+    CHECK(s.T_base_body(b).matrix() == fresh.T_base_body(b).matrix());
+  }
+  for (int i = 1; i <= Arm::dof; ++i) {
+    CHECK(s.cog_base(i) == fresh.cog_base(i));
+  }
+}
+
+TEST_CASE("a state with a fixed base row recovers its poses after a failed update",
+          "[chain][state][failsafe]") {
+  using Finger = fs::Chain<fs::robots::BarrettBh8Finger<3>>;
+  fs::ChainState<Finger> s;
+  const Finger::JointVector q(0.4, 0.2);
+  Finger::JointVector bad = q;
+  bad[1] = std::numeric_limits<double>::quiet_NaN();
+  CHECK_FALSE(s.update(bad));
+  check_fail_safe(s);
+  REQUIRE(s.update(q));
+  fs::ChainState<Finger> fresh;
+  REQUIRE(fresh.update(q));
+  for (int b = 0; b < Finger::body_count; ++b) {
+    CHECK(s.T_base_body(b).matrix() == fresh.T_base_body(b).matrix());
+    CHECK(s.T_base_body(b).matrix().allFinite());
+  }
 }
 
 TEST_CASE("prismatic joints move their frame origins along their axes by q",

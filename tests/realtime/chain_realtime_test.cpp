@@ -1,6 +1,7 @@
 // Real-time rules for the chain: every per-cycle function is noexcept and allocates nothing
 // (global allocation counter plus Eigen's malloc guard), on every robot.
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include <Eigen/Core>
@@ -76,12 +77,26 @@ void check_cycle_allocates_nothing() {
     sink += tau.sum();
     s.set_tool(chain.T_flange_tool);
   }
+  // The fail-safe path (NaN joint vector, then NaN fills) allocates nothing either.
+  bool any_ok = false;
+  typename ChainT::JointVector q_bad = q;
+  q_bad[0] = std::numeric_limits<double>::quiet_NaN();
+  for (int cycle = 0; cycle < 10; ++cycle) {
+    any_ok = s.update(q_bad) || any_ok;
+    any_ok = fs::jacobian(s, ChainT::tool, p, J) || any_ok;
+    any_ok = fs::gravity_torques(s, g, payload, tau) || any_ok;
+    any_ok = fs::joint_torques_from_force(s, ChainT::tool, p, f, tau) || any_ok;
+    any_ok = fs::joint_torques_from_wrench(s, ChainT::flange, p, w, tau) || any_ok;
+    any_ok = fs::inverse_dynamics(s, qd, qdd, g, payload, tau) || any_ok;
+  }
   const std::size_t allocations = counter.count();
   Eigen::internal::set_is_malloc_allowed(true);
   INFO(ChainT::RobotType::name);
   CHECK(allocations == 0);
   CHECK(all_ok);
   CHECK(std::isfinite(sink));
+  CHECK_FALSE(any_ok);
+  CHECK(tau.array().isNaN().all());
 }
 
 }  // namespace

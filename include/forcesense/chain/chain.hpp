@@ -19,13 +19,23 @@
 /// - `ChainState::set_tool()` and `ChainState::set_mount()` (change the chain held by a state),
 ///   `ChainState::poses()` and `cogs()` (all poses and CoGs as arrays), `ChainState::ChainType`,
 ///   `RobotType` and `body_count`;
-/// - the dynamics functions and `jacobian` return `bool` (true when the state and inputs were
-///   valid) instead of `void`; callers that ignore it compile unchanged;
+/// - `ChainState::update`, the dynamics functions and `jacobian` return a `[[nodiscard]] bool`
+///   (true when the state and inputs were valid) instead of `void`; see the fail-safe rule below;
 /// - `gravity_torques(state, tau)` overload (the robot's documented gravity, no payload) and
 ///   `point_position(state, body, p, Frame)` overload for world coordinates;
 /// - `Robot::base` (optional, fixed base -> predecessor of joint 1) is supported as agreed;
 /// - the `ChainState` copies the chain (mount and tool) at construction instead of referring to
 ///   it, so a state never dangles; change them through `set_tool()` / `set_mount()`.
+///
+/// Fail-safe rule, for every per-cycle call of the chain layer (`ChainState::update` and every
+/// kinematics and dynamics function): a call that cannot give a trustworthy answer (a non-finite
+/// joint vector, an invalid state, a non-finite velocity, acceleration, gravity, payload, point,
+/// force or moment) fills its outputs with quiet NaN and returns false, a `[[nodiscard]]` failure
+/// (functions that return their result by value return it all NaN). An ignored failure thus
+/// poisons downstream data instead of reading as "no load"; an invalid `ChainState` reads as NaN
+/// poses, axes, origins and CoGs, never as the identity.
+///
+/// Robot descriptions are written with the public builders of chain/dh_rows.hpp.
 ///
 /// \code
 /// using Arm = forcesense::Chain<forcesense::robots::RrcK1207i>;
@@ -33,7 +43,9 @@
 /// Arm::JointVector q = Arm::JointVector::Zero();
 /// if (state.update(q)) {
 ///   Arm::JointVector tau;
-///   forcesense::gravity_torques(state, tau);     // holding torques [N m]
+///   if (forcesense::gravity_torques(state, tau)) {  // holding torques [N m]
+///     // use tau
+///   }
 /// }
 /// \endcode
 #pragma once
@@ -49,6 +61,7 @@
 
 #include <forcesense/chain/dh.hpp>
 #include <forcesense/core/spatial.hpp>
+#include <forcesense/detail/chain/unroll.hpp>
 
 namespace forcesense {
 
@@ -81,6 +94,50 @@ consteval DhLink base_row() {
 
 template <class Robot>
 inline constexpr bool has_base_row = HasBaseRow<Robot>;
+
+/// True when the row is the identity transform at q = 0 (used to skip a fixed row).
+constexpr bool is_identity_row(const DhLink& l) {
+  return l.type == JointType::revolute && classify_angle(l.alpha_prev) == AngleKind::zero &&
+         classify_angle(l.theta_offset) == AngleKind::zero && l.a_prev == 0.0 && l.d == 0.0;
+}
+
+/// A constexpr D-H row `Source::value` in the row form of `detail::compose_dh` (its fields as
+/// static constants). The state's per-row step dispatches on this adapter; a row of another
+/// kind (a fixed transform and motion about an arbitrary axis, as a URDF joint) would get its
+/// own adapter and compose step, chosen at compile time, leaving the D-H step unchanged.
+template <class Source>
+struct DhRow {
+  static constexpr double alpha_prev = Source::value.alpha_prev;
+  static constexpr double a_prev = Source::value.a_prev;
+  static constexpr double d = Source::value.d;
+  static constexpr double theta_offset = Source::value.theta_offset;
+  static constexpr bool revolute = Source::value.type == JointType::revolute;
+};
+
+// Holders of one constexpr row as a type (Clang 14 rejects class NTTPs holding doubles).
+template <class Robot, std::size_t I>
+struct LinkRowSource {
+  static constexpr DhLink value = Robot::links[I];
+};
+
+template <class Robot>
+struct FlangeRowSource {
+  static constexpr DhLink value = Robot::flange;
+};
+
+template <class Robot>
+struct BaseRowSource {
+  static constexpr DhLink value = base_row<Robot>();
+};
+
+template <class Robot, std::size_t I>
+using LinkRow = DhRow<LinkRowSource<Robot, I>>;  ///< row I of `Robot::links`
+
+template <class Robot>
+using FlangeRow = DhRow<FlangeRowSource<Robot>>;  ///< `Robot::flange`
+
+template <class Robot>
+using BaseRow = DhRow<BaseRowSource<Robot>>;  ///< `Robot::base`, or the identity
 
 }  // namespace detail
 

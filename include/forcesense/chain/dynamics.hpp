@@ -7,9 +7,9 @@
 /// (prismatic); at rest, `tau = g(q)` is what a joint torque sensor reads. Links whose
 /// description has `has_inertia == false` are point masses at their CoG (zero inertia tensor).
 ///
-/// Every function returns true on success. Given an invalid state or a non-finite input it writes
-/// zeros to its output and returns false (fail-safe: finite, never NaN, never UB); the caller
-/// treats false as a fault.
+/// Fail-safe (chain.hpp): every function returns a `[[nodiscard]]` true on success. Given an
+/// invalid state or a non-finite input it fills its output with NaN and returns false, so that an
+/// ignored failure poisons what is computed from the output instead of reading as "no load".
 #pragma once
 
 #include <array>
@@ -19,6 +19,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <forcesense/chain/payload.hpp>
 #include <forcesense/chain/state.hpp>
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/core/status.hpp>
@@ -26,12 +27,6 @@
 #include <forcesense/detail/chain/vec.hpp>
 
 namespace forcesense {
-
-/// \brief A point mass carried by the tool (a grasped object, an unmodelled tool weight).
-struct Payload {
-  double mass = 0.0;                   ///< [kg]; 0 for none
-  Vector3 cog_tool = Vector3::Zero();  ///< centre of gravity in the tool frame [m]
-};
 
 namespace detail {
 
@@ -52,10 +47,16 @@ inline constexpr bool link_has_inertia =
 template <class Robot, std::size_t K>
 inline constexpr bool link_is_dynamic = link_has_mass<Robot, K> || link_has_inertia<Robot, K>;
 
+/// The fail-safe exit of every kernel: `out` all NaN, false.
 template <class V>
 inline bool fail(V& out) noexcept {
-  out.setZero();
+  fill_nan(out.data(), static_cast<std::size_t>(out.size()));
   return false;
+}
+
+/// True when the payload's mass and CoG are finite.
+inline bool payload_finite(const Payload& payload) noexcept {
+  return std::isfinite(payload.mass) && all_finite(payload.cog_tool.data(), 3);
 }
 
 }  // namespace detail
@@ -72,30 +73,29 @@ inline bool fail(V& out) noexcept {
 /// \param[in]  s       an updated state
 /// \param[in]  g_base  gravitational acceleration in base frame 0 [m/s^2] (e.g. (0, 0, -9.81))
 /// \param[in]  payload point mass on the tool (CoG in the tool frame)
-/// \param[out] tau     joint torques (dim dof) [N m or N]; zero on failure
-/// \return false (tau zero) when `s` is invalid or `g_base`/`payload` is not finite
+/// \param[out] tau     joint torques (dim dof) [N m or N]; all NaN on failure
+/// \return false (tau all NaN) when `s` is invalid or `g_base`/`payload` is not finite
 /// \note Real-time: noexcept, no allocation.
 template <class ChainT>
-bool gravity_torques(const ChainState<ChainT>& s,
-                     const Vector3& g_base,
-                     const Payload& payload,
-                     typename ChainT::JointVector& tau) noexcept {
+[[nodiscard]] bool gravity_torques(const ChainState<ChainT>& s,
+                                   const Vector3& g_base,
+                                   const Payload& payload,
+                                   typename ChainT::JointVector& tau) noexcept {
   using Robot = typename ChainT::RobotType;
   constexpr auto n = static_cast<std::size_t>(ChainT::dof);
-  if (!s.valid() || !detail::all_finite(g_base.data(), 3) || !std::isfinite(payload.mass) ||
-      !detail::all_finite(payload.cog_tool.data(), 3)) {
+  using detail::FrameView;
+  using detail::V3;
+  if (!s.valid() || !detail::all_finite(g_base.data(), 3) || !detail::payload_finite(payload)) {
     return detail::fail(tau);
   }
   const auto& poses = s.poses();
   const auto& cogs = s.cogs();
-  const detail::V3 g = detail::load3(g_base.data());
-  double M = 0.0;
-  detail::V3 S{0.0, 0.0, 0.0};
+  const V3 g = detail::load3(g_base.data());
+  double M = 0.0;       // M_i: mass beyond joint i [kg]
+  V3 S{0.0, 0.0, 0.0};  // S_i: mass-weighted CoG beyond joint i [kg m]
   if (payload.mass != 0.0) {
-    const double* T_tool = poses[n + 2].data();
     M = payload.mass;
-    S = payload.mass *
-        (detail::col3(T_tool, 3) + detail::rotate(T_tool, detail::load3(payload.cog_tool.data())));
+    S = payload.mass * FrameView{poses[n + 2].data()}.point(detail::load3(payload.cog_tool.data()));
   }
   double* out = tau.data();
   detail::static_for_reverse<n>([&](auto i) FORCESENSE_DETAIL_INLINE {
@@ -105,12 +105,11 @@ bool gravity_torques(const ChainState<ChainT>& s,
       M += m;
       S += m * detail::load3(cogs[k + 1].data());
     }
-    const double* T = poses[k + 1].data();
-    const detail::V3 z = detail::col3(T, 2);
+    const FrameView joint{poses[k + 1].data()};
     if constexpr (Robot::links[k].type == JointType::revolute) {
-      out[k] = detail::dot(S - M * detail::col3(T, 3), detail::cross(z, g));
+      out[k] = detail::dot(S - M * joint.origin(), detail::cross(joint.z(), g));
     } else {
-      out[k] = -M * detail::dot(z, g);
+      out[k] = -M * detail::dot(joint.z(), g);
     }
   });
   return true;
@@ -119,224 +118,262 @@ bool gravity_torques(const ChainState<ChainT>& s,
 /// \brief Holding torques for the robot's documented gravity (`ChainT::gravity_base()`), no
 /// payload. See the general overload.
 /// \param[in]  s   an updated state
-/// \param[out] tau joint torques (dim dof) [N m or N]; zero on failure
-/// \return false (tau zero) when `s` is invalid
+/// \param[out] tau joint torques (dim dof) [N m or N]; all NaN on failure
+/// \return false (tau all NaN) when `s` is invalid
 /// \note Real-time: noexcept, no allocation. Source: the thesis' quasi-static
 ///       model (chapter 6).
 template <class ChainT>
-bool gravity_torques(const ChainState<ChainT>& s, typename ChainT::JointVector& tau) noexcept {
+[[nodiscard]] bool gravity_torques(const ChainState<ChainT>& s,
+                                   typename ChainT::JointVector& tau) noexcept {
   return gravity_torques(s, ChainT::gravity_base(), Payload{}, tau);
 }
 
+namespace detail {
+
+/// `tau = J_p^T [f; n]` for a load at the point `p_body` on body `body` (the public
+/// `joint_torques_from_wrench`); with `WithMoment` false the moment is absent (force only, the
+/// public `joint_torques_from_force`) and `n_base` is not read.
+template <bool WithMoment, class ChainT>
+FORCESENSE_DETAIL_INLINE inline bool joint_torques_from_point_load(
+    const ChainState<ChainT>& s,
+    int body,
+    const Vector3& p_body,
+    const Vector3& f_base,
+    const Vector3& n_base,
+    typename ChainT::JointVector& tau) noexcept {
+  using Robot = typename ChainT::RobotType;
+  constexpr auto n = static_cast<std::size_t>(ChainT::dof);
+  FORCESENSE_ASSERT(body >= 0 && body < ChainT::body_count,
+                    "joint_torques_from_wrench: body index out of range");
+  bool finite = s.valid() && all_finite(p_body.data(), 3) && all_finite(f_base.data(), 3);
+  if constexpr (WithMoment) {
+    finite = finite && all_finite(n_base.data(), 3);
+  }
+  if (!finite) {
+    return fail(tau);
+  }
+  const auto& poses = s.poses();
+  const V3 p = FrameView{poses[static_cast<std::size_t>(body)].data()}.point(load3(p_body.data()));
+  const V3 f = load3(f_base.data());
+  V3 m{0.0, 0.0, 0.0};
+  if constexpr (WithMoment) {
+    m = load3(n_base.data());
+  }
+  double* out = tau.data();
+  for_each_joint<n>(
+      body,
+      [&](auto i) FORCESENSE_DETAIL_INLINE {
+        constexpr std::size_t k = decltype(i)::value;
+        const FrameView joint{poses[k + 1].data()};
+        if constexpr (Robot::links[k].type == JointType::revolute) {
+          const V3 moment = cross(p - joint.origin(), f);  // about o_i
+          if constexpr (WithMoment) {
+            out[k] = dot(joint.z(), moment + m);
+          } else {
+            out[k] = dot(joint.z(), moment);
+          }
+        } else {
+          out[k] = dot(joint.z(), f);
+        }
+      },
+      [&](auto i) FORCESENSE_DETAIL_INLINE { out[decltype(i)::value] = 0.0; });
+  return true;
+}
+
+}  // namespace detail
+
 /// \brief Joint torques that a force at a point on a body produces: `tau = J_p^T f`, without
 /// forming J: revolute `tau_i = z_i . ((p - o_i) x f)`, prismatic `tau_i = z_i . f`, zero for
-/// joints beyond the body.
+/// joints beyond the body. The force-only case of `joint_torques_from_wrench` (same kernel, the
+/// moment terms removed at compile time).
 /// \param[in]  s      an updated state
 /// \param[in]  body   body index 0 .. dof + 2 carrying the point
 /// \param[in]  p_body point of application in the body's frame [m]
 /// \param[in]  f_base the force, in base frame 0 [N]
-/// \param[out] tau    joint torques (dim dof) [N m or N]; zero on failure
-/// \return false (tau zero) when `s` is invalid or an input is not finite
+/// \param[out] tau    joint torques (dim dof) [N m or N]; all NaN on failure
+/// \return false (tau all NaN) when `s` is invalid or an input is not finite
 /// \note Real-time: noexcept, no allocation. Source: Craig ch. 5, Jacobians in the
 ///       force domain (tau = J^T F).
 template <class ChainT>
-bool joint_torques_from_force(const ChainState<ChainT>& s,
-                              int body,
-                              const Vector3& p_body,
-                              const Vector3& f_base,
-                              typename ChainT::JointVector& tau) noexcept {
-  using Robot = typename ChainT::RobotType;
-  constexpr int dof = ChainT::dof;
-  FORCESENSE_ASSERT(body >= 0 && body < ChainT::body_count,
-                    "joint_torques_from_force: body index out of range");
-  if (!s.valid() || !detail::all_finite(p_body.data(), 3) ||
-      !detail::all_finite(f_base.data(), 3)) {
-    return detail::fail(tau);
-  }
-  const auto& poses = s.poses();
-  const double* T_b = poses[static_cast<std::size_t>(body)].data();
-  const detail::V3 p = detail::col3(T_b, 3) + detail::rotate(T_b, detail::load3(p_body.data()));
-  const detail::V3 f = detail::load3(f_base.data());
-  const int moving = body < dof ? body : dof;
-  double* out = tau.data();
-  detail::static_for<static_cast<std::size_t>(dof)>([&](auto i) FORCESENSE_DETAIL_INLINE {
-    constexpr std::size_t k = decltype(i)::value;
-    if (static_cast<int>(k) >= moving) {
-      out[k] = 0.0;
-      return;
-    }
-    const double* T = poses[k + 1].data();
-    const detail::V3 z = detail::col3(T, 2);
-    if constexpr (Robot::links[k].type == JointType::revolute) {
-      out[k] = detail::dot(z, detail::cross(p - detail::col3(T, 3), f));
-    } else {
-      out[k] = detail::dot(z, f);
-    }
-  });
-  return true;
+[[nodiscard]] bool joint_torques_from_force(const ChainState<ChainT>& s,
+                                            int body,
+                                            const Vector3& p_body,
+                                            const Vector3& f_base,
+                                            typename ChainT::JointVector& tau) noexcept {
+  return detail::joint_torques_from_point_load<false>(s, body, p_body, f_base, f_base, tau);
 }
 
 /// \brief Joint torques that a wrench at a point on a body produces: `tau = J^T [f; n]` with the
 /// geometric Jacobian of that point; `w_base.torque` is the moment about the point (not about the
-/// base origin). Revolute `tau_i = z_i . ((p - o_i) x f + n)`, prismatic `tau_i = z_i . f`.
+/// base origin). Revolute `tau_i = z_i . ((p - o_i) x f + n)`, prismatic `tau_i = z_i . f`, zero
+/// for joints beyond the body.
 /// \param[in]  s      an updated state
 /// \param[in]  body   body index 0 .. dof + 2 carrying the point
 /// \param[in]  p_body point of application in the body's frame [m]
 /// \param[in]  w_base force [N] and moment about the point [N m], both in base frame 0
-/// \param[out] tau    joint torques (dim dof) [N m or N]; zero on failure
-/// \return false (tau zero) when `s` is invalid or an input is not finite
+/// \param[out] tau    joint torques (dim dof) [N m or N]; all NaN on failure
+/// \return false (tau all NaN) when `s` is invalid or an input is not finite
 /// \note Real-time: noexcept, no allocation. Source: Craig ch. 5 (tau = J^T F).
 template <class ChainT>
-bool joint_torques_from_wrench(const ChainState<ChainT>& s,
-                               int body,
-                               const Vector3& p_body,
-                               const Wrench& w_base,
-                               typename ChainT::JointVector& tau) noexcept {
-  using Robot = typename ChainT::RobotType;
-  constexpr int dof = ChainT::dof;
-  FORCESENSE_ASSERT(body >= 0 && body < ChainT::body_count,
-                    "joint_torques_from_wrench: body index out of range");
-  if (!s.valid() || !detail::all_finite(p_body.data(), 3) ||
-      !detail::all_finite(w_base.force.data(), 3) || !detail::all_finite(w_base.torque.data(), 3)) {
-    return detail::fail(tau);
-  }
-  const auto& poses = s.poses();
-  const double* T_b = poses[static_cast<std::size_t>(body)].data();
-  const detail::V3 p = detail::col3(T_b, 3) + detail::rotate(T_b, detail::load3(p_body.data()));
-  const detail::V3 f = detail::load3(w_base.force.data());
-  const detail::V3 nt = detail::load3(w_base.torque.data());
-  const int moving = body < dof ? body : dof;
-  double* out = tau.data();
-  detail::static_for<static_cast<std::size_t>(dof)>([&](auto i) FORCESENSE_DETAIL_INLINE {
-    constexpr std::size_t k = decltype(i)::value;
-    if (static_cast<int>(k) >= moving) {
-      out[k] = 0.0;
-      return;
-    }
-    const double* T = poses[k + 1].data();
-    const detail::V3 z = detail::col3(T, 2);
-    if constexpr (Robot::links[k].type == JointType::revolute) {
-      out[k] = detail::dot(z, detail::cross(p - detail::col3(T, 3), f) + nt);
-    } else {
-      out[k] = detail::dot(z, f);
-    }
-  });
-  return true;
+[[nodiscard]] bool joint_torques_from_wrench(const ChainState<ChainT>& s,
+                                             int body,
+                                             const Vector3& p_body,
+                                             const Wrench& w_base,
+                                             typename ChainT::JointVector& tau) noexcept {
+  return detail::joint_torques_from_point_load<true>(s, body, p_body, w_base.force, w_base.torque,
+                                                     tau);
 }
 
 /// \brief Recursive Newton-Euler inverse dynamics: `tau = M(q) qdd + C(q, qd) qd + g(q)`, with a
 /// point-mass payload on the tool.
 ///
-/// Works in base frame 0 throughout, reading the frames of the state. Forward pass (base at rest,
-/// accelerated by `-g_base` so that gravity enters every link): for joint i with axis z_i and
-/// origin o_i, revolute `w_i = w_{i-1} + z_i qd_i`, `wd_i = wd_{i-1} + z_i qdd_i + w_{i-1} x z_i
-/// qd_i`; origin acceleration `a_i = a_{i-1} + wd_{i-1} x r + w_{i-1} x (w_{i-1} x r)` with
-/// `r = o_i - o_{i-1}`, plus `2 w_{i-1} x z_i qd_i + z_i qdd_i` for a prismatic joint. Link force
-/// `F_i = m_i a_ci`, moment about the CoG `N_i = I_i wd_i + w_i x I_i w_i` (I_i rotated into the
-/// base; zero for point masses). Backward pass, moments about the base origin:
-/// `f_i = sum_{j>=i} F_j`, `h_i = sum_{j>=i} (N_j + c_j x F_j)`, revolute `tau_i = z_i . (h_i -
-/// o_i x f_i)`, prismatic `tau_i = z_i . f_i`. With `qd = qdd = 0` this equals
+/// Craig's iterative Newton-Euler formulation, every vector in the frame of its link, so that
+/// inertia tensors, CoGs and the D-H offsets `r_i = (a_{i-1}, -sin(alpha_{i-1}) d_i,
+/// cos(alpha_{i-1}) d_i)` are compile-time constants, and a change of frame is
+/// `R_i = RotX(alpha_{i-1}) RotZ(theta_i)` (cos and sin of theta_i from the state). Forward pass
+/// (base at rest, accelerated by `-g_base` so that gravity enters every link), revolute joint i:
+/// `w_i = R_i^T w_{i-1} + z qd_i`, `wd_i = R_i^T wd_{i-1} + (R_i^T w_{i-1}) x z qd_i + z qdd_i`,
+/// origin acceleration `a_i = R_i^T (a_{i-1} + wd_{i-1} x r_i + w_{i-1} x (w_{i-1} x r_i))`
+/// (prismatic: w and wd only turn, and `a_i` gains `2 w_i x z qd_i + z qdd_i`). Link force
+/// `F_i = m_i (a_i + wd_i x c_i + w_i x (w_i x c_i))` and moment about the CoG
+/// `N_i = I_i wd_i + w_i x I_i w_i` (zero for point masses). Backward pass, moments about the
+/// frame origins: `f_i = R_{i+1} f_{i+1} + F_i`, `n_i = R_{i+1} n_{i+1} + r_{i+1} x R_{i+1}
+/// f_{i+1} + N_i + c_i x F_i`; revolute `tau_i = z . n_i`, prismatic `tau_i = z . f_i`. The
+/// payload adds its force and moment to the last link. With `qd = qdd = 0` this equals
 /// `gravity_torques`.
 /// \param[in]  s       an updated state (supplies q)
 /// \param[in]  qd      joint velocities (dim dof) [rad/s or m/s]
 /// \param[in]  qdd     joint accelerations (dim dof) [rad/s^2 or m/s^2]
 /// \param[in]  g_base  gravitational acceleration in base frame 0 [m/s^2]
 /// \param[in]  payload point mass on the tool (CoG in the tool frame)
-/// \param[out] tau     joint torques (dim dof) [N m or N]; zero on failure
-/// \return false (tau zero) when `s` is invalid or an input is not finite
-/// \note Real-time: noexcept, no allocation. Source: Craig ch. 6, iterative Newton-Euler
-///       formulation, written in base coordinates (as in Featherstone, *Rigid Body Dynamics
-///       Algorithms*, ch. 5).
+/// \param[out] tau     joint torques (dim dof) [N m or N]; all NaN on failure
+/// \return false (tau all NaN) when `s` is invalid or an input is not finite
+/// \note Real-time: noexcept, no allocation. Source: Craig, *Introduction to Robotics*, ch. 6,
+///       section 6.5, iterative Newton-Euler formulation.
 template <class ChainT>
-bool inverse_dynamics(const ChainState<ChainT>& s,
-                      const typename ChainT::JointVector& qd,
-                      const typename ChainT::JointVector& qdd,
-                      const Vector3& g_base,
-                      const Payload& payload,
-                      typename ChainT::JointVector& tau) noexcept {
+[[nodiscard]] bool inverse_dynamics(const ChainState<ChainT>& s,
+                                    const typename ChainT::JointVector& qd,
+                                    const typename ChainT::JointVector& qdd,
+                                    const Vector3& g_base,
+                                    const Payload& payload,
+                                    typename ChainT::JointVector& tau) noexcept {
   using Robot = typename ChainT::RobotType;
+  using detail::cross;
+  using detail::FrameView;
+  using detail::V3;
   constexpr auto n = static_cast<std::size_t>(ChainT::dof);
   if (!s.valid() || !detail::all_finite(qd.data(), n) || !detail::all_finite(qdd.data(), n) ||
-      !detail::all_finite(g_base.data(), 3) || !std::isfinite(payload.mass) ||
-      !detail::all_finite(payload.cog_tool.data(), 3)) {
+      !detail::all_finite(g_base.data(), 3) || !detail::payload_finite(payload)) {
     return detail::fail(tau);
   }
   const auto& poses = s.poses();
-  const auto& cogs = s.cogs();
-  using detail::V3;
-
-  // Only entries of links that contribute (link_is_dynamic) are written and read.
-  std::array<V3, n> force;   // F_j [N], base frame
-  std::array<V3, n> moment;  // N_j + c_j x F_j about the base origin [N m]
-  V3 w{0.0, 0.0, 0.0};
-  V3 wd{0.0, 0.0, 0.0};
-  V3 a = -detail::load3(g_base.data());  // acceleration of the previous origin, gravity folded in
-  V3 o_prev = detail::col3(poses[0].data(), 3);
+  const auto& cos_theta = s.joint_cos();
+  const auto& sin_theta = s.joint_sin();
   const double* qd_data = qd.data();
   const double* qdd_data = qdd.data();
+  const double* q_data = s.q().data();
 
+  // cos and sin of theta_i of link K: from the state (revolute) or constant (prismatic).
+  const auto cs = [&](auto i) FORCESENSE_DETAIL_INLINE {
+    constexpr std::size_t k = decltype(i)::value;
+    using Row = detail::LinkRow<Robot, k>;
+    if constexpr (Row::revolute) {
+      return std::array<double, 2>{cos_theta[k], sin_theta[k]};
+    } else {
+      return std::array<double, 2>{detail::exact_cos(Row::theta_offset),
+                                   detail::exact_sin(Row::theta_offset)};
+    }
+  };
+
+  // Forward pass, every vector in the frame of the current link: w, wd and the acceleration a of
+  // the frame origin (the base accelerated by -g, so that gravity enters every link).
+  V3 w{0.0, 0.0, 0.0};
+  V3 wd{0.0, 0.0, 0.0};
+  V3 a = -detail::load3(g_base.data());
+  if constexpr (!detail::is_identity_row(detail::base_row<Robot>())) {
+    using Base = detail::BaseRow<Robot>;  // fixed: the base is at rest, only a turns
+    a = detail::to_child<Base>(a, detail::exact_cos(Base::theta_offset),
+                               detail::exact_sin(Base::theta_offset));
+  }
+  // Only entries of links that contribute (link_is_dynamic) are written and read.
+  std::array<V3, n> force;   // F_i = m_i a_ci, frame i [N]
+  std::array<V3, n> moment;  // N_i + c_i x F_i about o_i, frame i [N m]
   detail::static_for<n>([&](auto i) FORCESENSE_DETAIL_INLINE {
     constexpr std::size_t k = decltype(i)::value;
-    const double* T = poses[k + 1].data();
-    const V3 z = detail::col3(T, 2);
-    const V3 o = detail::col3(T, 3);
-    const V3 r = o - o_prev;
-    a += detail::cross(wd, r) + detail::cross(w, detail::cross(w, r));
-    if constexpr (Robot::links[k].type == JointType::revolute) {
-      const V3 wz = qd_data[k] * z;
-      wd += qdd_data[k] * z + detail::cross(w, wz);
-      w += wz;
+    using Row = detail::LinkRow<Robot, k>;
+    const auto [c, sn] = cs(i);
+    // a_i = R^T (a_{i-1} + wd_{i-1} x r + w_{i-1} x (w_{i-1} x r)), r = o_i in frame i-1
+    if constexpr (Row::revolute) {
+      constexpr V3 r = detail::row_offset<Row>(0.0);
+      if constexpr (r.x != 0.0 || r.y != 0.0 || r.z != 0.0) {
+        a += detail::cross_const(wd, r) + cross(w, detail::cross_const(w, r));
+      }
     } else {
-      a += 2.0 * detail::cross(w, qd_data[k] * z) + qdd_data[k] * z;
+      const V3 r = detail::row_offset<Row>(q_data[k]);
+      a += cross(wd, r) + cross(w, cross(w, r));
     }
-    o_prev = o;
+    a = detail::to_child<Row>(a, c, sn);
+    w = detail::to_child<Row>(w, c, sn);
+    wd = detail::to_child<Row>(wd, c, sn);
+    if constexpr (Row::revolute) {
+      // w_i = w + z qd, wd_i = wd + w x z qd + z qdd, with z = (0, 0, 1)
+      wd += V3{w.y * qd_data[k], -w.x * qd_data[k], qdd_data[k]};
+      w.z += qd_data[k];
+    } else {
+      // a_i += 2 w x z qd + z qdd
+      a += V3{2.0 * w.y * qd_data[k], -2.0 * w.x * qd_data[k], qdd_data[k]};
+    }
     if constexpr (detail::link_is_dynamic<Robot, k>) {
-      constexpr double m = detail::link_mass<Robot, k>.mass;
-      const V3 c = detail::load3(cogs[k + 1].data());
-      const V3 rc = c - o;
-      const V3 F = m * (a + detail::cross(wd, rc) + detail::cross(w, detail::cross(w, rc)));
-      V3 h = detail::cross(c, F);
+      constexpr LinkMass lm = detail::link_mass<Robot, k>;
+      constexpr V3 cg{lm.cog[0], lm.cog[1], lm.cog[2]};
+      const V3 F = lm.mass * (a + detail::cross_const(wd, cg) +
+                              cross(w, detail::cross_const(w, cg)));  // F = m a_c
+      V3 h = detail::const_cross(cg, F);
       if constexpr (detail::link_has_inertia<Robot, k>) {
-        constexpr LinkMass lm = detail::link_mass<Robot, k>;
-        const V3 w_l = detail::rotate_transpose(T, w);
-        const V3 wd_l = detail::rotate_transpose(T, wd);
-        const V3 Iw{lm.inertia[0] * w_l.x + lm.inertia[3] * w_l.y + lm.inertia[4] * w_l.z,
-                    lm.inertia[3] * w_l.x + lm.inertia[1] * w_l.y + lm.inertia[5] * w_l.z,
-                    lm.inertia[4] * w_l.x + lm.inertia[5] * w_l.y + lm.inertia[2] * w_l.z};
-        const V3 Iwd{lm.inertia[0] * wd_l.x + lm.inertia[3] * wd_l.y + lm.inertia[4] * wd_l.z,
-                     lm.inertia[3] * wd_l.x + lm.inertia[1] * wd_l.y + lm.inertia[5] * wd_l.z,
-                     lm.inertia[4] * wd_l.x + lm.inertia[5] * wd_l.y + lm.inertia[2] * wd_l.z};
-        h += detail::rotate(T, Iwd + detail::cross(w_l, Iw));
+        h += detail::sym_mul(lm.inertia, wd) + cross(w, detail::sym_mul(lm.inertia, w));
       }
       force[k] = F;
       moment[k] = h;
     }
   });
 
+  // The payload rides on the last link: its CoG in frame n, then its force and moment about o_n.
   V3 f{0.0, 0.0, 0.0};
   V3 h{0.0, 0.0, 0.0};
   if (payload.mass != 0.0) {
-    // a, w, wd now belong to the last link, which carries the flange, tool and payload.
-    const double* T_tool = poses[n + 2].data();
-    const V3 c =
-        detail::col3(T_tool, 3) + detail::rotate(T_tool, detail::load3(payload.cog_tool.data()));
-    const V3 rc = c - o_prev;
-    f = payload.mass * (a + detail::cross(wd, rc) + detail::cross(w, detail::cross(w, rc)));
-    h = detail::cross(c, f);
+    const FrameView last{poses[n].data()};
+    const V3 c_base = FrameView{poses[n + 2].data()}.point(detail::load3(payload.cog_tool.data()));
+    const V3 c = last.unrotate(c_base - last.origin());
+    f = payload.mass * (a + cross(wd, c) + cross(w, cross(w, c)));
+    h = cross(c, f);
   }
+
+  // Backward pass: f_i = R f_{i+1} + F_i, n_i = R n_{i+1} + r_{i+1} x R f_{i+1} + N_i + c_i x F_i.
   double* out = tau.data();
   detail::static_for_reverse<n>([&](auto i) FORCESENSE_DETAIL_INLINE {
     constexpr std::size_t k = decltype(i)::value;
+    if constexpr (k + 1 < n) {
+      using Child = detail::LinkRow<Robot, k + 1>;
+      const auto [c, sn] = cs(std::integral_constant<std::size_t, k + 1>{});
+      f = detail::to_parent<Child>(f, c, sn);
+      h = detail::to_parent<Child>(h, c, sn);
+      if constexpr (Child::revolute) {
+        constexpr V3 r = detail::row_offset<Child>(0.0);
+        if constexpr (r.x != 0.0 || r.y != 0.0 || r.z != 0.0) {
+          h += detail::const_cross(r, f);
+        }
+      } else {
+        h += cross(detail::row_offset<Child>(q_data[k + 1]), f);
+      }
+    }
     if constexpr (detail::link_is_dynamic<Robot, k>) {
       f += force[k];
       h += moment[k];
     }
-    const double* T = poses[k + 1].data();
-    const V3 z = detail::col3(T, 2);
-    if constexpr (Robot::links[k].type == JointType::revolute) {
-      out[k] = detail::dot(z, h - detail::cross(detail::col3(T, 3), f));
+    if constexpr (detail::LinkRow<Robot, k>::revolute) {
+      out[k] = h.z;  // z_i . n_i
     } else {
-      out[k] = detail::dot(z, f);
+      out[k] = f.z;  // z_i . f_i
     }
   });
   return true;

@@ -1,9 +1,13 @@
 /// \file
 /// \brief Forward kinematics, points on bodies and the geometric Jacobian of any point on any body,
 /// read from a `ChainState` (nothing here recomputes forward kinematics).
+///
+/// Fail-safe (chain.hpp): given an invalid state or a non-finite point, every function here
+/// returns or fills NaN, and `jacobian` returns false.
 #pragma once
 
 #include <cstddef>
+#include <limits>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -25,7 +29,7 @@ enum class Frame {
 /// \brief Pose of body `body` in base frame 0 (`s.T_base_body(body)`).
 /// \param[in] s    an updated state
 /// \param[in] body body index 0 .. dof + 2 (see chain.hpp)
-/// \return T_base_body; the identity when `s` is invalid
+/// \return T_base_body; rotation and translation NaN when `s` is invalid
 /// \note Real-time: noexcept, no allocation. Source: Craig eq. 3.6, chained.
 template <class ChainT>
 [[nodiscard]] const Isometry3& forward_kinematics(const ChainState<ChainT>& s, int body) noexcept {
@@ -36,14 +40,14 @@ template <class ChainT>
 /// \param[in] s      an updated state
 /// \param[in] body   body index 0 .. dof + 2
 /// \param[in] p_body the point in the body's frame [m]
-/// \return the point in base frame 0 [m]; zero when `s` is invalid or `p_body` is not finite
+/// \return the point in base frame 0 [m]; all NaN when `s` is invalid or `p_body` is not finite
 /// \note Real-time: noexcept, no allocation.
 template <class ChainT>
 [[nodiscard]] Vector3 point_position(const ChainState<ChainT>& s,
                                      int body,
                                      const Vector3& p_body) noexcept {
-  if (!s.valid() || !p_body.allFinite()) {
-    return Vector3::Zero();
+  if (!s.valid() || !detail::all_finite(p_body.data(), 3)) {
+    return Vector3::Constant(std::numeric_limits<double>::quiet_NaN());
   }
   const Isometry3& T = s.T_base_body(body);
   return T.translation() + T.linear() * p_body;
@@ -54,16 +58,13 @@ template <class ChainT>
 /// \param[in] body   body index 0 .. dof + 2
 /// \param[in] p_body the point in the body's frame [m]
 /// \param[in] frame  coordinates of the result
-/// \return the point [m]; zero when `s` is invalid or `p_body` is not finite
+/// \return the point [m]; all NaN when `s` is invalid or `p_body` is not finite
 /// \note Real-time: noexcept, no allocation.
 template <class ChainT>
 [[nodiscard]] Vector3 point_position(const ChainState<ChainT>& s,
                                      int body,
                                      const Vector3& p_body,
                                      Frame frame) noexcept {
-  if (!s.valid() || !p_body.allFinite()) {
-    return Vector3::Zero();
-  }
   const Vector3 p_base = point_position(s, body, p_body);
   if (frame == Frame::world) {
     return s.chain().T_world_base * p_base;
@@ -81,55 +82,55 @@ template <class ChainT>
 /// \param[in]  s      an updated state
 /// \param[in]  body   body index 0 .. dof + 2
 /// \param[in]  p_body the point in the body's frame [m]
-/// \param[out] J      the 6 x dof Jacobian; all zeros on failure
+/// \param[out] J      the 6 x dof Jacobian; all NaN on failure
 /// \param[in]  frame  coordinates of the rows
-/// \return true on success; false (J zero) when `s` is invalid or `p_body` is not finite
+/// \return true on success; false (J all NaN) when `s` is invalid or `p_body` is not finite
 /// \note Real-time: noexcept, no allocation.
 template <class ChainT>
-bool jacobian(const ChainState<ChainT>& s,
-              int body,
-              const Vector3& p_body,
-              typename ChainT::Jacobian& J,
-              Frame frame = Frame::base) noexcept {
+[[nodiscard]] bool jacobian(const ChainState<ChainT>& s,
+                            int body,
+                            const Vector3& p_body,
+                            typename ChainT::Jacobian& J,
+                            Frame frame = Frame::base) noexcept {
   using Robot = typename ChainT::RobotType;
-  constexpr int dof = ChainT::dof;
+  using detail::FrameView;
+  using detail::V3;
+  constexpr auto n = static_cast<std::size_t>(ChainT::dof);
   FORCESENSE_ASSERT(body >= 0 && body < ChainT::body_count, "jacobian: body index out of range");
   if (!s.valid() || !detail::all_finite(p_body.data(), 3)) {
-    J.setZero();
+    detail::fill_nan(J.data(), 6 * n);
     return false;
   }
   const auto& poses = s.poses();
-  const double* T_b = poses[static_cast<std::size_t>(body)].data();
-  const detail::V3 p = detail::col3(T_b, 3) + detail::rotate(T_b, detail::load3(p_body.data()));
-  const int moving = body < dof ? body : dof;
+  const V3 p =
+      FrameView{poses[static_cast<std::size_t>(body)].data()}.point(detail::load3(p_body.data()));
   double* out = J.data();  // column-major 6 x dof: column k at out[6k .. 6k+5]
-  detail::static_for<static_cast<std::size_t>(dof)>([&](auto i) FORCESENSE_DETAIL_INLINE {
-    constexpr std::size_t k = decltype(i)::value;
-    double* col = out + 6 * k;
-    if (static_cast<int>(k) >= moving) {
-      for (int r = 0; r < 6; ++r) {
-        col[r] = 0.0;
-      }
-      return;
-    }
-    const double* T = poses[k + 1].data();
-    const detail::V3 z = detail::col3(T, 2);
-    if constexpr (Robot::links[k].type == JointType::revolute) {
-      detail::store3(detail::cross(z, p - detail::col3(T, 3)), col);
-      detail::store3(z, col + 3);
-    } else {
-      detail::store3(z, col);
-      col[3] = 0.0;
-      col[4] = 0.0;
-      col[5] = 0.0;
-    }
-  });
+  detail::for_each_joint<n>(
+      body,
+      [&](auto i) FORCESENSE_DETAIL_INLINE {
+        constexpr std::size_t k = decltype(i)::value;
+        const FrameView joint{poses[k + 1].data()};
+        double* col = out + 6 * k;
+        if constexpr (Robot::links[k].type == JointType::revolute) {
+          detail::store3(detail::cross(joint.z(), p - joint.origin()), col);  // z_i x (p - o_i)
+          detail::store3(joint.z(), col + 3);                                 // z_i
+        } else {
+          detail::store3(joint.z(), col);  // z_i
+          detail::store3(V3{0.0, 0.0, 0.0}, col + 3);
+        }
+      },
+      [&](auto i) FORCESENSE_DETAIL_INLINE {
+        constexpr std::size_t k = decltype(i)::value;
+        double* col = out + 6 * k;
+        detail::store3(V3{0.0, 0.0, 0.0}, col);
+        detail::store3(V3{0.0, 0.0, 0.0}, col + 3);
+      });
   if (frame == Frame::world) {
-    const double* W = s.chain().T_world_base.data();
-    for (int k = 0; k < dof; ++k) {
+    const FrameView mount{s.chain().T_world_base.data()};
+    for (std::size_t k = 0; k < n; ++k) {
       double* col = out + 6 * k;
-      detail::store3(detail::rotate(W, detail::load3(col)), col);
-      detail::store3(detail::rotate(W, detail::load3(col + 3)), col + 3);
+      detail::store3(mount.rotate(detail::load3(col)), col);
+      detail::store3(mount.rotate(detail::load3(col + 3)), col + 3);
     }
   }
   return true;

@@ -28,10 +28,11 @@ namespace forcesense {
 ///   constructed state is invalid.
 /// - When valid, `T_base_body(b)` is the pose of body b for `q()` (Craig eq. 3.6 chained), with
 ///   `T_base_body(0)` the identity, and `cog_base(i) = T_base_body(i) * Robot::masses[i-1].cog`.
-/// - When invalid (fail-safe): `q()` is zero, every pose is the identity and every CoG, axis and
-///   origin reads as if the chain were at the identity (axes (0,0,1), origins and CoGs zero); all
-///   values are finite. Every kinematics and dynamics function given an invalid state writes zeros
-///   to its outputs and returns false. Callers must check the return value of `update()`.
+/// - When invalid (fail-safe, chain.hpp): `q()`, the rotation and translation of every pose
+///   (the base's included), every axis, origin and CoG are quiet NaN (the bottom row of each pose
+///   stays 0 0 0 1), so that anything computed from an invalid state is NaN, never the identity
+///   or zero. Every kinematics and dynamics function given an invalid state fills its outputs
+///   with NaN and returns false. `update()` is `[[nodiscard]]`: check it.
 ///
 /// \tparam ChainT a `Chain<Robot>`
 template <class ChainT>
@@ -55,12 +56,16 @@ class ChainState {
   /// folded D-H step per link (Craig eq. 3.6), the flange, the tool and the CoGs.
   /// \param[in] q joint values (dim dof) [rad for revolute, m for prismatic joints]
   /// \return true when `q` is finite; false when it holds NaN or Inf, in which case the state is
-  ///         set to the documented fail-safe (`valid()` false, identity poses, zero outputs).
+  ///         set to the documented fail-safe (`valid()` false, every pose, axis, origin, CoG and
+  ///         `q()` NaN).
   /// \note Real-time: noexcept, no allocation.
-  bool update(const JointVector& q) noexcept {
+  [[nodiscard]] bool update(const JointVector& q) noexcept {
     if (!detail::all_finite(q.data(), static_cast<std::size_t>(dof))) {
       invalidate();
       return false;
+    }
+    if (!valid_) {
+      T_base_body_[0].setIdentity();  // NaN while invalid; every other pose is rewritten below
     }
     for (Eigen::Index i = 0; i < dof; ++i) {
       q_.data()[i] = q.data()[i];
@@ -143,12 +148,12 @@ class ChainState {
   /// \note Real-time: noexcept, no allocation.
   void set_mount(const Isometry3& T_world_base) noexcept { chain_.T_world_base = T_world_base; }
 
-  /// \brief The joint vector of the last successful update (zero when invalid) [rad or m].
+  /// \brief The joint vector of the last successful update (NaN when invalid) [rad or m].
   [[nodiscard]] const JointVector& q() const noexcept { return q_; }
 
   /// \brief Pose of body `body` in base frame 0 (body indices: see chain.hpp).
   /// \param[in] body 0 .. dof + 2; out of range is a programming error and aborts
-  /// \return T_base_body; the identity when the state is invalid
+  /// \return T_base_body; rotation and translation NaN when the state is invalid
   /// \note Real-time: noexcept, no allocation.
   [[nodiscard]] const Isometry3& T_base_body(int body) const noexcept {
     FORCESENSE_ASSERT(body >= 0 && body < body_count, "ChainState: body index out of range");
@@ -157,7 +162,7 @@ class ChainState {
 
   /// \brief Pose of body `body` in the world frame: `chain().T_world_base * T_base_body(body)`.
   /// \param[in] body 0 .. dof + 2
-  /// \return T_world_body (the mount when the state is invalid)
+  /// \return T_world_body; rotation and translation NaN when the state is invalid
   /// \note Real-time: noexcept, no allocation.
   [[nodiscard]] Isometry3 T_world_body(int body) const noexcept {
     Isometry3 T;
@@ -168,14 +173,15 @@ class ChainState {
 
   /// \brief Unit axis z_i of joint `joint` in base frame 0.
   /// \param[in] joint 1 .. dof
-  /// \return z of D-H frame `joint` [unitless]
+  /// \return z of D-H frame `joint` [unitless]; NaN when the state is invalid
   /// \note Real-time: noexcept, no allocation.
   [[nodiscard]] Vector3 axis_base(int joint) const noexcept {
     FORCESENSE_ASSERT(joint >= 1 && joint <= dof, "ChainState: joint index out of range");
     return T_base_body_[static_cast<std::size_t>(joint)].linear().col(2);
   }
 
-  /// \brief Origin of D-H frame `joint` (a point on the joint's axis) in base frame 0 [m].
+  /// \brief Origin of D-H frame `joint` (a point on the joint's axis) in base frame 0 [m]; NaN
+  /// when the state is invalid.
   /// \param[in] joint 1 .. dof
   /// \note Real-time: noexcept, no allocation.
   [[nodiscard]] Vector3 origin_base(int joint) const noexcept {
@@ -183,7 +189,8 @@ class ChainState {
     return T_base_body_[static_cast<std::size_t>(joint)].translation();
   }
 
-  /// \brief CoG of link `link` in base frame 0 [m] (Robot::masses[link-1].cog moved by the link).
+  /// \brief CoG of link `link` in base frame 0 [m] (Robot::masses[link-1].cog moved by the link);
+  /// NaN when the state is invalid.
   /// \param[in] link 1 .. dof
   /// \note Real-time: noexcept, no allocation.
   [[nodiscard]] const Vector3& cog_base(int link) const noexcept {
@@ -197,7 +204,16 @@ class ChainState {
     return T_base_body_;
   }
 
-  /// \brief All link CoGs in base frame 0, indexed by link (entry 0 is zero) [m].
+  /// \brief cos(theta_i) of every revolute joint i (index i - 1) for the last successful update,
+  /// theta_i = q_i + theta_offset_i; entries of prismatic joints and past dof are unspecified.
+  /// For unrolled algorithms that work in link frames.
+  [[nodiscard]] const auto& joint_cos() const noexcept { return cos_; }
+
+  /// \brief sin(theta_i) of every revolute joint i (index i - 1); see `joint_cos()`.
+  [[nodiscard]] const auto& joint_sin() const noexcept { return sin_; }
+
+  /// \brief All link CoGs in base frame 0, indexed by link (entry 0 is zero; the others NaN when
+  /// the state is invalid) [m].
   [[nodiscard]] const std::array<Vector3, static_cast<std::size_t>(dof + 1)>& cogs()
       const noexcept {
     return cog_base_;
@@ -230,8 +246,8 @@ class ChainState {
         theta[k] = 0.0;
       }
     });
-    std::array<double, m> s;
-    std::array<double, m> c;
+    std::array<double, m>& s = sin_;
+    std::array<double, m>& c = cos_;
     detail::sincos_array(theta, s, c);
     detail::static_for<n>([&](auto i) FORCESENSE_DETAIL_INLINE {
       constexpr std::size_t k = decltype(i)::value;
@@ -243,12 +259,17 @@ class ChainState {
 
   void invalidate() noexcept {
     valid_ = false;
-    q_.setZero();
+    detail::fill_nan(q_.data(), static_cast<std::size_t>(dof));
     for (auto& T : T_base_body_) {
-      T.setIdentity();
+      double* M = T.data();
+      for (int j = 0; j < 4; ++j) {
+        detail::fill_nan(M + 4 * j, 3);
+        M[4 * j + 3] = j == 3 ? 1.0 : 0.0;
+      }
     }
-    for (auto& c : cog_base_) {
-      c.setZero();
+    cog_base_[0].setZero();
+    for (std::size_t i = 1; i < cog_base_.size(); ++i) {
+      detail::fill_nan(cog_base_[i].data(), 3);
     }
   }
 
@@ -256,6 +277,8 @@ class ChainState {
   JointVector q_;
   std::array<Isometry3, static_cast<std::size_t>(body_count)> T_base_body_;
   std::array<Vector3, static_cast<std::size_t>(dof + 1)> cog_base_;
+  std::array<double, detail::padded_size<static_cast<std::size_t>(dof)>> cos_{};
+  std::array<double, detail::padded_size<static_cast<std::size_t>(dof)>> sin_{};
   bool tool_is_identity_ = true;
   bool valid_ = false;
 };

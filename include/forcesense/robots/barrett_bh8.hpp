@@ -6,8 +6,8 @@
 #include <string_view>
 
 #include <forcesense/chain/dh.hpp>
+#include <forcesense/chain/dh_rows.hpp>
 #include <forcesense/core/units.hpp>
-#include <forcesense/detail/chain/rows.hpp>
 
 namespace forcesense::robots {
 
@@ -25,14 +25,14 @@ inline constexpr double phi2_deg = 0.0;   // Phi2
 inline constexpr double phi3_deg = 42.0;  // Phi3
 
 // Manual Table 10 ranges [deg]; velocity and effort not published (0).
-inline constexpr JointLimits spread_limits = forcesense::detail::limits_deg(0.0, 180.0, 0.0, 0.0);
-inline constexpr JointLimits inner_limits = forcesense::detail::limits_deg(0.0, 140.0, 0.0, 0.0);
-inline constexpr JointLimits outer_limits = forcesense::detail::limits_deg(0.0, 46.7, 0.0, 0.0);
+inline constexpr JointLimits spread_limits = forcesense::joint_limits_deg(0.0, 180.0, 0.0, 0.0);
+inline constexpr JointLimits inner_limits = forcesense::joint_limits_deg(0.0, 140.0, 0.0, 0.0);
+inline constexpr JointLimits outer_limits = forcesense::joint_limits_deg(0.0, 46.7, 0.0, 0.0);
 
 // Rows 2 (inner), 3 (outer) and 4 (tip, the flange) of manual Table 9, common to every finger.
-inline constexpr DhLink inner_row = forcesense::detail::dh_row_mm_deg(a1_mm, 90.0, 0.0, phi2_deg);
-inline constexpr DhLink outer_row = forcesense::detail::dh_row_mm_deg(a2_mm, 0.0, 0.0, phi3_deg);
-inline constexpr DhLink tip_row = forcesense::detail::dh_row_mm_deg(a3_mm, -90.0, d3_mm, 0.0);
+inline constexpr DhLink inner_row = forcesense::dh_row_mm_deg(a1_mm, 90.0, 0.0, phi2_deg);
+inline constexpr DhLink outer_row = forcesense::dh_row_mm_deg(a2_mm, 0.0, 0.0, phi3_deg);
+inline constexpr DhLink tip_row = forcesense::dh_row_mm_deg(a3_mm, -90.0, d3_mm, 0.0);
 
 }  // namespace detail_bh8
 
@@ -77,8 +77,8 @@ struct BarrettBh8Finger<1> {
 
   /// Rows: spread (rewritten, see above), inner (alpha -90 deg instead of 90), outer.
   static constexpr std::array<DhLink, 3> links{
-      forcesense::detail::dh_row_mm_deg(-detail_bh8::aw_mm, 180.0, -detail_bh8::dw_mm, 90.0),
-      forcesense::detail::dh_row_mm_deg(detail_bh8::a1_mm, -90.0, 0.0, detail_bh8::phi2_deg),
+      forcesense::dh_row_mm_deg(-detail_bh8::aw_mm, 180.0, -detail_bh8::dw_mm, 90.0),
+      forcesense::dh_row_mm_deg(detail_bh8::a1_mm, -90.0, 0.0, detail_bh8::phi2_deg),
       detail_bh8::outer_row,
   };
   static constexpr std::array<LinkMass, 3> masses{};  ///< not published: zero
@@ -96,7 +96,7 @@ struct BarrettBh8Finger<2> {
 
   /// Rows: spread, inner, outer (manual Table 9).
   static constexpr std::array<DhLink, 3> links{
-      forcesense::detail::dh_row_mm_deg(detail_bh8::aw_mm, 0.0, detail_bh8::dw_mm, -90.0),
+      forcesense::dh_row_mm_deg(detail_bh8::aw_mm, 0.0, detail_bh8::dw_mm, -90.0),
       detail_bh8::inner_row,
       detail_bh8::outer_row,
   };
@@ -115,8 +115,7 @@ struct BarrettBh8Finger<3> {
   static constexpr std::string_view name = "barrett_bh8_finger3";  ///< identifier
 
   /// Fixed row 1 of the manual (theta = -(pi/2) j_3 = +pi/2): palm frame W -> frame 1.
-  static constexpr DhLink base =
-      forcesense::detail::dh_row_mm_deg(0.0, 0.0, detail_bh8::dw_mm, 90.0);
+  static constexpr DhLink base = forcesense::dh_row_mm_deg(0.0, 0.0, detail_bh8::dw_mm, 90.0);
 
   /// Rows: inner, outer (manual Table 9).
   static constexpr std::array<DhLink, 2> links{detail_bh8::inner_row, detail_bh8::outer_row};

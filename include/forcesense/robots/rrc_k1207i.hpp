@@ -7,8 +7,8 @@
 #include <string_view>
 
 #include <forcesense/chain/dh.hpp>
+#include <forcesense/chain/dh_rows.hpp>
 #include <forcesense/core/units.hpp>
-#include <forcesense/detail/chain/rows.hpp>
 
 namespace forcesense::robots {
 
@@ -34,29 +34,26 @@ struct RrcK1207i {
   /// D-H rows, joint i in row i: a_{i-1} [mm], alpha_{i-1} [deg], d_i [mm], theta offset [deg]
   /// (robots/rrc_k1207i_dh.csv).
   static constexpr std::array<DhLink, 7> links{
-      detail::dh_row_mm_deg(0.0, 0.0, 0.0, 0.0),
-      detail::dh_row_mm_deg(101.6, -90.0, 0.0, 0.0),
-      detail::dh_row_mm_deg(-101.6, 90.0, 546.1, 0.0),
-      detail::dh_row_mm_deg(-85.725, -90.0, 0.0, 0.0),
-      detail::dh_row_mm_deg(85.725, 90.0, 546.1, 0.0),
-      detail::dh_row_mm_deg(-59.055, -90.0, 0.0, 0.0),
-      detail::dh_row_mm_deg(59.055, 90.0, 177.8, 0.0),
+      dh_row_mm_deg(0.0, 0.0, 0.0, 0.0),       dh_row_mm_deg(101.6, -90.0, 0.0, 0.0),
+      dh_row_mm_deg(-101.6, 90.0, 546.1, 0.0), dh_row_mm_deg(-85.725, -90.0, 0.0, 0.0),
+      dh_row_mm_deg(85.725, 90.0, 546.1, 0.0), dh_row_mm_deg(-59.055, -90.0, 0.0, 0.0),
+      dh_row_mm_deg(59.055, 90.0, 177.8, 0.0),
   };
 
   /// Link masses [kg] and CoGs [mm in the link frame], thesis Table 6-2.
   static constexpr std::array<LinkMass, 7> masses{
-      detail::point_mass_mm(0.0, 0.0, 0.0, 0.0),       detail::point_mass_mm(19.051, 0.0, 0.0, 0.0),
-      detail::point_mass_mm(9.299, 0.0, 0.0, -222.25), detail::point_mass_mm(11.249, 0.0, 0.0, 0.0),
-      detail::point_mass_mm(5.897, 0.0, 0.0, -226.06), detail::point_mass_mm(4.536, 0.0, 0.0, 0.0),
-      detail::point_mass_mm(2.403, 0.0, 0.0, -55.8),
+      point_mass_mm(0.0, 0.0, 0.0, 0.0),       point_mass_mm(19.051, 0.0, 0.0, 0.0),
+      point_mass_mm(9.299, 0.0, 0.0, -222.25), point_mass_mm(11.249, 0.0, 0.0, 0.0),
+      point_mass_mm(5.897, 0.0, 0.0, -226.06), point_mass_mm(4.536, 0.0, 0.0, 0.0),
+      point_mass_mm(2.403, 0.0, 0.0, -55.8),
   };
 
   /// Working limits for simulation (not published; see above). Velocity and effort unknown (0).
   static constexpr std::array<JointLimits, 7> limits{
-      detail::limits_deg(-180.0, 180.0, 0.0, 0.0), detail::limits_deg(-120.0, 120.0, 0.0, 0.0),
-      detail::limits_deg(-180.0, 180.0, 0.0, 0.0), detail::limits_deg(-120.0, 120.0, 0.0, 0.0),
-      detail::limits_deg(-180.0, 180.0, 0.0, 0.0), detail::limits_deg(-120.0, 120.0, 0.0, 0.0),
-      detail::limits_deg(-180.0, 180.0, 0.0, 0.0),
+      joint_limits_deg(-180.0, 180.0, 0.0, 0.0), joint_limits_deg(-120.0, 120.0, 0.0, 0.0),
+      joint_limits_deg(-180.0, 180.0, 0.0, 0.0), joint_limits_deg(-120.0, 120.0, 0.0, 0.0),
+      joint_limits_deg(-180.0, 180.0, 0.0, 0.0), joint_limits_deg(-120.0, 120.0, 0.0, 0.0),
+      joint_limits_deg(-180.0, 180.0, 0.0, 0.0),
   };
 
   /// Frame 7 is the tool plate (flange): identity.

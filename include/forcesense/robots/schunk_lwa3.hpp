@@ -9,9 +9,9 @@
 #include <Eigen/Geometry>
 
 #include <forcesense/chain/dh.hpp>
+#include <forcesense/chain/dh_rows.hpp>
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/core/units.hpp>
-#include <forcesense/detail/chain/rows.hpp>
 
 namespace forcesense::robots {
 
@@ -45,10 +45,10 @@ struct SchunkLwa3 {
   /// D-H rows, joint i in row i: a_{i-1} [mm], alpha_{i-1} [deg], d_i [mm], theta offset [deg]
   /// (robots/schunk_lwa3_dh.csv).
   static constexpr std::array<DhLink, 7> links{
-      detail::dh_row_mm_deg(0.0, 0.0, 0.0, 0.0),      detail::dh_row_mm_deg(0.0, 90.0, 0.0, 0.0),
-      detail::dh_row_mm_deg(0.0, -90.0, -408.0, 0.0), detail::dh_row_mm_deg(0.0, 90.0, 0.0, 0.0),
-      detail::dh_row_mm_deg(0.0, -90.0, -316.5, 0.0), detail::dh_row_mm_deg(0.0, 90.0, 0.0, 0.0),
-      detail::dh_row_mm_deg(0.0, -90.0, -192.7, 0.0),
+      dh_row_mm_deg(0.0, 0.0, 0.0, 0.0),      dh_row_mm_deg(0.0, 90.0, 0.0, 0.0),
+      dh_row_mm_deg(0.0, -90.0, -408.0, 0.0), dh_row_mm_deg(0.0, 90.0, 0.0, 0.0),
+      dh_row_mm_deg(0.0, -90.0, -316.5, 0.0), dh_row_mm_deg(0.0, 90.0, 0.0, 0.0),
+      dh_row_mm_deg(0.0, -90.0, -192.7, 0.0),
   };
 
   /// No published masses: zero (see above).
@@ -56,13 +56,10 @@ struct SchunkLwa3 {
 
   /// Limits from robots/schunk_lwa3_dh.csv: lower, upper [deg], velocity [deg/s], effort [N m].
   static constexpr std::array<JointLimits, 7> limits{
-      detail::limits_deg(-180.0, 180.0, 114.6, 370.0),
-      detail::limits_deg(-112.9, 112.9, 114.6, 370.0),
-      detail::limits_deg(-180.0, 180.0, 114.6, 176.0),
-      detail::limits_deg(-112.9, 112.9, 114.6, 176.0),
-      detail::limits_deg(-180.0, 180.0, 114.6, 41.6),
-      detail::limits_deg(-112.9, 112.9, 114.6, 20.1),
-      detail::limits_deg(-180.0, 180.0, 114.6, 9.6),
+      joint_limits_deg(-180.0, 180.0, 114.6, 370.0), joint_limits_deg(-112.9, 112.9, 114.6, 370.0),
+      joint_limits_deg(-180.0, 180.0, 114.6, 176.0), joint_limits_deg(-112.9, 112.9, 114.6, 176.0),
+      joint_limits_deg(-180.0, 180.0, 114.6, 41.6),  joint_limits_deg(-112.9, 112.9, 114.6, 20.1),
+      joint_limits_deg(-180.0, 180.0, 114.6, 9.6),
   };
 
   /// Frame 7 carries the F/T sensor (flange): identity.

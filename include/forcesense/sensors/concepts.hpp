@@ -45,7 +45,7 @@
 
 #include <Eigen/Core>
 
-#include <forcesense/chain/dynamics.hpp>
+#include <forcesense/chain/payload.hpp>
 #include <forcesense/core/spatial.hpp>
 
 namespace forcesense {

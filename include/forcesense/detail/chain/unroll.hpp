@@ -41,6 +41,21 @@ FORCESENSE_DETAIL_INLINE constexpr void static_for_reverse(F&& f) {
   (std::make_index_sequence<N>{});
 }
 
+/// The joints of an N-joint chain that move body `body` (body indices of chain.hpp) are joints
+/// 1 .. min(body, N), i.e. 0-based indices k < min(body, N). Calls `moving(k)` for those and
+/// `still(k)` for the others, as `std::integral_constant<std::size_t, k>`, for k = 0 .. N-1.
+template <std::size_t N, class Moving, class Still>
+FORCESENSE_DETAIL_INLINE constexpr void for_each_joint(int body, Moving&& moving, Still&& still) {
+  const int count = body < static_cast<int>(N) ? body : static_cast<int>(N);
+  static_for<N>([&](auto i) FORCESENSE_DETAIL_INLINE {
+    if (static_cast<int>(decltype(i)::value) < count) {
+      moving(i);
+    } else {
+      still(i);
+    }
+  });
+}
+
 /// Angles that make the rotation entries exact zeros and ones.
 enum class AngleKind { zero, plus_half_pi, minus_half_pi, pi, general };
 
