@@ -261,14 +261,15 @@ int inspect(const Options& o) {
   }
   const fs::Isometry3 T_base_flange = fs::forward_kinematics(state, Arm::flange);
   typename Arm::Jacobian J;  // rows: linear velocity of the flange origin, then angular
-  fs::jacobian(state, Arm::flange, fs::Vector3::Zero(), J, fs::Frame::base);
+  const bool jacobian_ok =
+      fs::jacobian(state, Arm::flange, fs::Vector3::Zero(), J, fs::Frame::base);
   typename Arm::JointVector tau;  // holding torques [N m]
-  fs::gravity_torques(state, g, fs::Payload{}, tau);
-  if (!T_base_flange.matrix().allFinite() || !J.allFinite()) {
+  const bool gravity_ok = fs::gravity_torques(state, g, fs::Payload{}, tau);
+  if (!T_base_flange.matrix().allFinite() || !jacobian_ok || !J.allFinite()) {
     std::fprintf(stderr, "chain_inspect: the flange pose or Jacobian is not finite\n");
     return usage_error;
   }
-  if (!tau.allFinite()) {
+  if (!gravity_ok || !tau.allFinite()) {
     std::fprintf(stderr,
                  "chain_inspect: --gravity: the gravity torques overflow (not finite) for "
                  "gravity (%.6g, %.6g, %.6g) m/s^2\n",

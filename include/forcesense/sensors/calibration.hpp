@@ -1019,7 +1019,11 @@ Expected<std::vector<KnownLoadGain>> gain_from_known_load(
       nu > 0.0 ? detail::cal_chi2_lower_quantile(nu, 1.0 - options.noise_confidence) : 0.0;
   const Vector3 g = state.chain().gravity_base();
   typename ChainT::JointVector jtf;
-  joint_torques_from_force(state, load.body, load.point, Vector3(load.mass * g), jtf);
+  if (!joint_torques_from_force(state, load.body, load.point, Vector3(load.mass * g), jtf)) {
+    return make_error(Errc::invalid_argument,
+                      "known-load gain: the chain state is invalid or the load (mass, point) is "
+                      "not finite");
+  }
   std::vector<KnownLoadGain> out;
   for (const int j : joints) {
     if (j < 1 || j > ChainT::dof) {

@@ -109,7 +109,9 @@ class JointTorqueSensors {
       return ContactMap::Zero();
     }
     typename ChainT::Jacobian J;
-    jacobian(state, body, p_body, J, Frame::base);
+    if (!jacobian(state, body, p_body, J, Frame::base)) {
+      return ContactMap::Constant(std::numeric_limits<double>::quiet_NaN());
+    }
     return -J.template topRows<3>().transpose();
   }
 
