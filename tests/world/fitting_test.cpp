@@ -1071,3 +1071,128 @@ TEST_CASE("degenerate polynomial input yields the documented errors",
   CHECK(forcesense::fit_polynomial_escalating(y, y, bad).code() == Errc::invalid_argument);
   CHECK(forcesense::fit_polynomial_escalating(same_x, y).code() == Errc::degenerate);
 }
+
+TEST_CASE("line and plane fits with weights of 1e300 give the unit-weight covariances",
+          "[world][fitting][line][plane]") {
+  std::mt19937 rng(Catch::rngSeed());
+  std::normal_distribution<double> n(0.0, 1e-3);
+  std::vector<Vector3d> line;
+  std::vector<Vector3d> plane;
+  std::vector<Vector2d> line2;
+  for (int i = 0; i < 12; ++i) {
+    line.emplace_back(0.1 * i + n(rng), 0.2 + n(rng), -0.1 + n(rng));
+    plane.emplace_back(0.1 * (i % 4) + n(rng), 0.1 * (i / 4) + n(rng), 0.5 + n(rng));
+    line2.emplace_back(0.1 * i + n(rng), 0.05 * i + n(rng));
+  }
+  const std::vector<double> huge(12, 1e300);
+  const std::vector<double> ones(12, 1.0);
+  {
+    const auto a = forcesense::fit_line(std::span<const Vector3d>(line), ones);
+    const auto b = forcesense::fit_line(std::span<const Vector3d>(line), huge);
+    REQUIRE(a);
+    REQUIRE(b);
+    CHECK(b->covariance.allFinite());
+    CHECK_THAT((b->covariance - a->covariance).norm(), WithinAbs(0.0, 1e-9 * a->covariance.norm()));
+    CHECK_THAT(b->sigma, WithinRel(a->sigma * 1e150, 1e-9));  // sigma at unit weight
+  }
+  {
+    const auto a = forcesense::fit_plane(plane, ones);
+    const auto b = forcesense::fit_plane(plane, huge);
+    REQUIRE(a);
+    REQUIRE(b);
+    CHECK(b->covariance.allFinite());
+    CHECK_THAT((b->covariance - a->covariance).norm(), WithinAbs(0.0, 1e-9 * a->covariance.norm()));
+  }
+  {
+    const auto a = forcesense::fit_line(std::span<const Vector2d>(line2), ones);
+    const auto b = forcesense::fit_line(std::span<const Vector2d>(line2), huge);
+    REQUIRE(a);
+    REQUIRE(b);
+    CHECK(b->covariance.allFinite());
+    CHECK_THAT((b->covariance - a->covariance).norm(), WithinAbs(0.0, 1e-9 * a->covariance.norm()));
+  }
+  SECTION("a known noise at weight 1e300 means sd 1e-150 per point") {
+    FitOptions known;
+    known.point_sd = 1e-3;
+    const auto b = forcesense::fit_plane(plane, huge, known);
+    REQUIRE(b);
+    CHECK(b->covariance.allFinite());
+    CHECK_THAT(b->covariance(0, 0), WithinRel(1e-6 / 1.2e301, 1e-9));
+  }
+}
+
+TEST_CASE("a circle fit of points at 1e200 is refused as an overflow", "[world][fitting][circle]") {
+  std::vector<Vector2d> pts;
+  for (int i = 0; i < 8; ++i) {
+    const double a = 0.3 * i;
+    pts.emplace_back(1e200 * std::cos(a), 1e200 * std::sin(a));
+  }
+  const auto fit = forcesense::fit_circle(std::span<const Vector2d>(pts));
+  REQUIRE_FALSE(fit);
+  CHECK(fit.code() == Errc::out_of_range);
+  check_contains(fit.error().message, "overflow");
+  CHECK(fit.error().message.find("nan") == std::string::npos);
+}
+
+TEST_CASE("polynomial escalation by default finds a 6-sigma cubic term under a dominant line",
+          "[world][fitting][polynomial]") {
+  // y = 10x + 0.3x³, x in [-1, 1], 50 points, noise sd 0.05: the cubic coefficient's standard
+  // error is ~0.05 (6 sigma), but R² is already 0.9999 at order 1.
+  std::mt19937 rng(Catch::rngSeed());
+  std::normal_distribution<double> noise(0.0, 0.05);
+  int cubic = 0;
+  int adjusted_high = 0;
+  constexpr int trials = 100;
+  for (int trial = 0; trial < trials; ++trial) {
+    std::vector<double> x;
+    std::vector<double> y;
+    for (int k = 0; k < 50; ++k) {
+      const double t = -1.0 + 2.0 * k / 49.0;
+      x.push_back(t);
+      y.push_back(10.0 * t + 0.3 * t * t * t + noise(rng));
+    }
+    const auto fit = forcesense::fit_polynomial_escalating(x, y);
+    REQUIRE(fit);
+    if (trial == 0) {
+      INFO(fit->explanation);
+      CHECK(fit->explanation.find("R² = 1 (") == std::string::npos);
+      check_contains(fit->explanation, "R² = 1 - ");
+    }
+    cubic += fit->order == 3 ? 1 : 0;
+    PolynomialOptions adjusted;
+    adjusted.criterion = OrderCriterion::adjusted_r_squared;
+    const auto alt = forcesense::fit_polynomial_escalating(x, y, adjusted);
+    REQUIRE(alt);
+    adjusted_high += alt->order >= 5 ? 1 : 0;
+  }
+  INFO("BIC chose order 3 in " << cubic << " of 100; adjusted R² chose >= 5 in " << adjusted_high);
+  CHECK(cubic >= 85);
+  CHECK(adjusted_high > 100 - cubic);  // the default is the better criterion here
+}
+
+TEST_CASE("95 % intervals of a polynomial fitted to 6 points cover the truth 95 % of the time",
+          "[world][fitting][polynomial]") {
+  std::mt19937 rng(Catch::rngSeed());
+  std::normal_distribution<double> noise(0.0, 0.1);
+  int t_cover = 0;
+  int z_cover = 0;
+  constexpr int trials = 4000;
+  for (int trial = 0; trial < trials; ++trial) {
+    std::vector<double> x;
+    std::vector<double> y;
+    for (int k = 0; k < 6; ++k) {
+      x.push_back(0.2 * k);
+      y.push_back(1.0 - 0.5 * x.back() + noise(rng));
+    }
+    const auto fit = forcesense::fit_polynomial(x, y, 1);
+    REQUIRE(fit);
+    CHECK(fit->dof == 4.0);
+    const double err = std::abs((*fit)(0.9) - (1.0 - 0.45));
+    t_cover += err <= fit->confidence_half_width(0.9, 0.95) ? 1 : 0;
+    z_cover += err <= 1.959964 * fit->standard_error(0.9) ? 1 : 0;
+  }
+  INFO("Student t: " << t_cover << " of 4000; normal 1.96: " << z_cover);
+  // Binomial sd of the rate at 95 %, 4000 trials: 0.34 %; allow 4 sd.
+  CHECK(std::abs(t_cover / 4000.0 - 0.95) < 0.014);
+  CHECK(z_cover / 4000.0 < 0.92);  // the normal quantile is optimistic with 4 dof
+}

@@ -86,6 +86,7 @@
 #include <Eigen/SVD>
 
 #include <forcesense/core/status.hpp>
+#include <forcesense/world/statistics.hpp>
 
 namespace forcesense {
 
@@ -111,6 +112,9 @@ struct Line2Fit {
   double rms = 0.0;        ///< weighted RMS of the orthogonal residuals [m]
   double r_squared = 0.0;  ///< share of the data's scatter along the line: 1 - λ_min/(λ_1+λ_2)
   double sigma = 0.0;      ///< noise standard deviation used for the covariance [m]
+  /// Degrees of freedom of `sigma` when estimated (n - 2), infinity when `point_sd` was given:
+  /// a 95 % interval is ± `interval_factor(0.95, dof)` standard deviations (Student's t).
+  double dof = 0.0;
   /// Covariance of (offset of the line along `normal` at `point` [m], angle of `direction`
   /// [rad]); the two are uncorrelated at the centroid.
   Eigen::Matrix2d covariance = Eigen::Matrix2d::Zero();
@@ -134,6 +138,8 @@ struct Line3Fit {
   double rms = 0.0;        ///< weighted RMS of the orthogonal distances [m]
   double r_squared = 0.0;  ///< share of the scatter along the line: λ_1/(λ_1+λ_2+λ_3)
   double sigma = 0.0;      ///< per-coordinate noise standard deviation used [m]
+  /// Degrees of freedom of `sigma` when estimated (2n - 4), infinity when `point_sd` was given.
+  double dof = 0.0;
   /// Covariance of (offset of the line at `point` along basis col 0 [m], along col 1 [m], tilt of
   /// `direction` toward col 0 [rad], toward col 1 [rad]).
   Eigen::Matrix4d covariance = Eigen::Matrix4d::Zero();
@@ -162,6 +168,8 @@ struct PlaneFit {
   double rms = 0.0;        ///< weighted RMS of the distances to the plane [m]
   double r_squared = 0.0;  ///< share of the scatter within the plane: 1 - λ_3/(λ_1+λ_2+λ_3)
   double sigma = 0.0;      ///< noise standard deviation used for the covariance [m]
+  /// Degrees of freedom of `sigma` when estimated (n - 3), infinity when `point_sd` was given.
+  double dof = 0.0;
   /// Covariance of (offset along `normal` at `point` [m], tilt of `normal` toward basis col 0
   /// [rad], toward basis col 1 [rad]).
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
@@ -331,10 +339,16 @@ constexpr const char* to_string(OrderReason reason) noexcept {
 
 /// \brief Settings of the polynomial order escalation (thesis future work 7.2.2.3.1).
 struct PolynomialOptions {
-  int min_order = 1;                   ///< first order tried (>= 0)
-  int max_order = 8;                   ///< last order tried (>= min_order)
-  double r_squared_threshold = 0.999;  ///< stop once R² reaches this (0 < threshold <= 1)
-  OrderCriterion criterion = OrderCriterion::bic;  ///< the penalty for extra terms
+  int min_order = 1;  ///< first order tried (>= 0)
+  int max_order = 8;  ///< last order tried (>= min_order)
+  /// Stop once R² reaches this (0 < threshold <= 1). The default 1 leaves the order to the
+  /// criterion: a high R² says little when y is dominated by a low-order term (y = 10x + 0.3x³
+  /// with a 6-sigma cubic term has R² = 0.9999 at order 1), so a lower threshold can stop
+  /// before a significant term. Set one (e.g. 0.999) only to cap the order for a known purpose.
+  double r_squared_threshold = 1.0;
+  /// The penalty for extra terms. BIC is the default: on a noisy cubic (100 trials) it chose
+  /// order 3 in 94, while adjusted R² chose order 5 or more in 23 (it penalises too little).
+  OrderCriterion criterion = OrderCriterion::bic;
   /// Orders tried past the best one before giving up on improvement (>= 1); 2 lets an odd or
   /// even shape skip one order whose term is ~zero.
   int patience = 2;
@@ -353,6 +367,7 @@ struct PolynomialFit {
   double bic = 0.0;                 ///< n ln(RSS/n) + p ln n (RSS floored to avoid -inf)
   double aicc = 0.0;                ///< n ln(RSS/n) + 2p + 2p(p+1)/(n-p-1)
   double sigma = 0.0;               ///< residual standard deviation sqrt(RSS/(n-p)) [unit of y]
+  double dof = 0.0;                 ///< degrees of freedom of `sigma`, n - p
   Eigen::MatrixXd covariance;       ///< covariance of `coefficients`
   OrderReason reason = OrderReason::fixed;  ///< why this order
   std::string explanation;                  ///< the same, for a person, with the figures
@@ -363,6 +378,14 @@ struct PolynomialFit {
 
   /// \brief Standard deviation of the fitted curve at `x` (from `covariance`) [unit of y].
   [[nodiscard]] double standard_error(double x) const;
+
+  /// \brief Half-width of the two-sided confidence interval of the curve at `x`:
+  /// `interval_factor(probability, dof) · standard_error(x)` (Student's t, since `sigma` is
+  /// estimated from n - p residuals; with 6 points and a line, 95 % needs 2.78 standard errors,
+  /// not 1.96) [unit of y].
+  /// \param[in] x           where [unit of x]
+  /// \param[in] probability coverage, 0 < probability < 1 (e.g. 0.95)
+  [[nodiscard]] double confidence_half_width(double x, double probability) const;
 
   /// \brief The coefficients of powers of x itself, a_0 .. a_order (worse conditioned).
   [[nodiscard]] Eigen::VectorXd power_coefficients() const;
@@ -382,8 +405,9 @@ template <int D>
 struct FitMoments {
   Eigen::Matrix<double, D, 1> centroid = Eigen::Matrix<double, D, 1>::Zero();
   Eigen::Matrix<double, D, D> scatter = Eigen::Matrix<double, D, D>::Zero();  // Σ w q qᵀ
-  double weight_sum = 0.0;
-  std::size_t count = 0;  // points with non-zero weight
+  double weight_sum = 0.0;    // of the weights divided by weight_scale
+  double weight_scale = 1.0;  // the largest weight: moments use w / weight_scale (no overflow)
+  std::size_t count = 0;      // points with non-zero weight
 };
 
 /// Checks points and weights and returns their moments; `what` names the fit in messages.
@@ -398,6 +422,11 @@ Expected<FitMoments<D>> fit_moments(std::span<const Eigen::Matrix<double, D, 1>>
                                                   " points; give one weight per point or none");
   }
   FitMoments<D> m;
+  double largest = 0.0;
+  for (const double w : weights) {
+    largest = std::isfinite(w) ? std::max(largest, w) : largest;
+  }
+  m.weight_scale = largest > 0.0 ? largest : 1.0;
   for (std::size_t i = 0; i < points.size(); ++i) {
     if (!points[i].allFinite()) {
       return make_error(Errc::not_finite,
@@ -410,8 +439,8 @@ Expected<FitMoments<D>> fit_moments(std::span<const Eigen::Matrix<double, D, 1>>
                             " (weights must be finite and >= 0)");
     }
     if (w > 0.0) {
-      m.centroid += w * points[i];
-      m.weight_sum += w;
+      m.centroid += (w / m.weight_scale) * points[i];
+      m.weight_sum += w / m.weight_scale;
       ++m.count;
     }
   }
@@ -423,8 +452,20 @@ Expected<FitMoments<D>> fit_moments(std::span<const Eigen::Matrix<double, D, 1>>
     const double w = weights.empty() ? 1.0 : weights[i];
     if (w > 0.0) {
       const Eigen::Matrix<double, D, 1> q = points[i] - m.centroid;
-      m.scatter.noalias() += w * q * q.transpose();
+      m.scatter.noalias() += (w / m.weight_scale) * q * q.transpose();
     }
+  }
+  if (!m.centroid.allFinite() || !m.scatter.allFinite()) {
+    double largest_coordinate = 0.0;
+    for (const auto& p : points) {
+      largest_coordinate = std::max(largest_coordinate, p.cwiseAbs().maxCoeff());
+    }
+    return make_error(Errc::out_of_range,
+                      std::string(what) +
+                          ": overflow: the points' scatter exceeds the double range (largest "
+                          "|coordinate| " +
+                          fit_num(largest_coordinate) +
+                          " m); shift the points near the origin or use a larger unit");
   }
   return m;
 }
@@ -482,24 +523,47 @@ Status check_spread(const FitMoments<D>& m, double tolerance, const char* what) 
 
 /// Σ w_i |Pᵀ(p_i - centroid)|² computed from the points (not from an eigenvalue, whose absolute
 /// error eps·λ_max would dominate a near-exact fit).
+/// Weights are divided by `weight_scale` (as in the moments).
 template <int D, int K>
 double weighted_rss(std::span<const Eigen::Matrix<double, D, 1>> points,
                     std::span<const double> weights,
                     const Eigen::Matrix<double, D, 1>& centroid,
-                    const Eigen::Matrix<double, D, K>& P) {
+                    const Eigen::Matrix<double, D, K>& P,
+                    double weight_scale = 1.0) {
   double sum = 0.0;
   for (std::size_t i = 0; i < points.size(); ++i) {
     const double w = weights.empty() ? 1.0 : weights[i];
     if (w > 0.0) {
-      sum += w * (P.transpose() * (points[i] - centroid)).squaredNorm();
+      sum += (w / weight_scale) * (P.transpose() * (points[i] - centroid)).squaredNorm();
     }
   }
   return sum;
 }
 
-/// Noise variance: known, or the weighted residual sum over the degrees of freedom.
-inline double fit_variance(double point_sd, double weighted_rss, double dof) {
-  return point_sd > 0.0 ? point_sd * point_sd : std::max(0.0, weighted_rss) / dof;
+/// Noise variance at weight `weight_scale` (the weights divided by it are 1 there): known, or
+/// the weighted residual sum over the degrees of freedom.
+inline double fit_variance(double point_sd,
+                           double weighted_rss,
+                           double dof,
+                           double weight_scale = 1.0) {
+  return point_sd > 0.0 ? point_sd * point_sd / weight_scale : std::max(0.0, weighted_rss) / dof;
+}
+
+/// Degrees of freedom of the noise: infinity when it is known.
+inline double noise_dof(double point_sd, double dof) {
+  return point_sd > 0.0 ? std::numeric_limits<double>::infinity() : dof;
+}
+
+/// Refuses a covariance that is not finite (the data's range exceeds double precision).
+template <class M>
+Status check_covariance(const M& covariance, const char* what) {
+  if (!covariance.allFinite()) {
+    return make_error(Errc::ill_conditioned,
+                      std::string(what) +
+                          ": overflow: the covariance is not finite (the weights or coordinates "
+                          "span more than the double range); rescale them");
+  }
+  return {};
 }
 
 /// Geometric residuals |p_i - c| - r and their Jacobian with respect to (cx, cy, r).
@@ -755,14 +819,19 @@ Expected<Line2Fit> fit_line(std::span<const Eigen::Vector2d> points,
   fit.direction = eig.eigenvectors().col(1).normalized();
   fit.normal = Eigen::Vector2d(-fit.direction.y(), fit.direction.x());
   fit.count = m->count;
-  const double rss = detail::weighted_rss<2, 1>(points, weights, m->centroid, fit.normal);
+  const double rss =
+      detail::weighted_rss<2, 1>(points, weights, m->centroid, fit.normal, m->weight_scale);
   fit.rms = std::sqrt(rss / m->weight_sum);
   fit.r_squared = 1.0 - rss / m->scatter.trace();
-  const double var =
-      detail::fit_variance(options.point_sd, rss, static_cast<double>(m->count) - 2.0);
-  fit.sigma = std::sqrt(var);
+  const double dof = static_cast<double>(m->count) - 2.0;
+  const double var = detail::fit_variance(options.point_sd, rss, dof, m->weight_scale);
+  fit.sigma = std::sqrt(var * m->weight_scale);
+  fit.dof = detail::noise_dof(options.point_sd, dof);
   fit.covariance(0, 0) = var / m->weight_sum;
   fit.covariance(1, 1) = var * l1 / ((l1 - l2) * (l1 - l2));
+  if (Status s = detail::check_covariance(fit.covariance, what); !s) {
+    return s.error();
+  }
   return fit;
 }
 
@@ -811,15 +880,20 @@ Expected<Line3Fit> fit_line(std::span<const Eigen::Vector3d> points,
   fit.basis.col(0) = eig.eigenvectors().col(1).normalized();
   fit.basis.col(1) = fit.direction.cross(fit.basis.col(0)).normalized();
   fit.count = m->count;
-  const double rss = detail::weighted_rss<3, 2>(points, weights, m->centroid, fit.basis);
+  const double rss =
+      detail::weighted_rss<3, 2>(points, weights, m->centroid, fit.basis, m->weight_scale);
   fit.rms = std::sqrt(rss / m->weight_sum);
   fit.r_squared = 1.0 - rss / m->scatter.trace();
-  const double var =
-      detail::fit_variance(options.point_sd, rss, 2.0 * static_cast<double>(m->count) - 4.0);
-  fit.sigma = std::sqrt(var);
+  const double dof = 2.0 * static_cast<double>(m->count) - 4.0;
+  const double var = detail::fit_variance(options.point_sd, rss, dof, m->weight_scale);
+  fit.sigma = std::sqrt(var * m->weight_scale);
+  fit.dof = detail::noise_dof(options.point_sd, dof);
   fit.covariance(0, 0) = fit.covariance(1, 1) = var / m->weight_sum;
   fit.covariance(2, 2) = var * l(2) / ((l(2) - l(1)) * (l(2) - l(1)));
   fit.covariance(3, 3) = var * l(2) / ((l(2) - l(0)) * (l(2) - l(0)));
+  if (Status s = detail::check_covariance(fit.covariance, what); !s) {
+    return s.error();
+  }
   return fit;
 }
 
@@ -868,15 +942,20 @@ Expected<PlaneFit> fit_plane(std::span<const Eigen::Vector3d> points,
   fit.basis.col(1) = eig.eigenvectors().col(1).normalized();
   fit.normal = fit.basis.col(0).cross(fit.basis.col(1)).normalized();
   fit.count = m->count;
-  const double rss = detail::weighted_rss<3, 1>(points, weights, m->centroid, fit.normal);
+  const double rss =
+      detail::weighted_rss<3, 1>(points, weights, m->centroid, fit.normal, m->weight_scale);
   fit.rms = std::sqrt(rss / m->weight_sum);
   fit.r_squared = 1.0 - rss / m->scatter.trace();
-  const double var =
-      detail::fit_variance(options.point_sd, rss, static_cast<double>(m->count) - 3.0);
-  fit.sigma = std::sqrt(var);
+  const double dof = static_cast<double>(m->count) - 3.0;
+  const double var = detail::fit_variance(options.point_sd, rss, dof, m->weight_scale);
+  fit.sigma = std::sqrt(var * m->weight_scale);
+  fit.dof = detail::noise_dof(options.point_sd, dof);
   fit.covariance(0, 0) = var / m->weight_sum;
   fit.covariance(1, 1) = var * l(2) / ((l(2) - l(0)) * (l(2) - l(0)));
   fit.covariance(2, 2) = var * l(1) / ((l(1) - l(0)) * (l(1) - l(0)));
+  if (Status s = detail::check_covariance(fit.covariance, what); !s) {
+    return s.error();
+  }
   return fit;
 }
 
@@ -1360,6 +1439,7 @@ bool polynomial_order(const Eigen::VectorXd& t,
                                   : std::numeric_limits<double>::max());
   const double var = rss / (nd - pd);
   fit.sigma = std::sqrt(var);
+  fit.dof = nd - pd;
   const Eigen::MatrixXd R = qr.matrixR().topLeftCorner(p, p);
   const Eigen::MatrixXd Rinv =
       R.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(p, p));
@@ -1367,6 +1447,14 @@ bool polynomial_order(const Eigen::VectorXd& t,
   const auto& perm = qr.colsPermutation();
   fit.covariance = perm * cov_z * perm.transpose();
   return true;
+}
+
+/// R² for a message: "1 - 1.4e-04" near 1, where "%.3g" would print a misleading "1".
+inline std::string r_squared_text(double r2) {
+  if (r2 >= 0.999 && r2 < 1.0) {
+    return "1 - " + fit_num(1.0 - r2);
+  }
+  return fit_num(r2);
 }
 
 /// Criterion value where smaller is better.
@@ -1441,6 +1529,10 @@ inline double PolynomialFit::standard_error(double x) const {
   return std::sqrt(std::max(0.0, v.dot(covariance * v)));
 }
 
+inline double PolynomialFit::confidence_half_width(double x, double probability) const {
+  return interval_factor(probability, dof) * standard_error(x);
+}
+
 inline Eigen::VectorXd PolynomialFit::power_coefficients() const {
   // Σ c_k ((x - o)/s)^k: expand each (x - o)^k binomially.
   const Eigen::Index p = coefficients.size();
@@ -1495,7 +1587,7 @@ Expected<PolynomialFit> fit_polynomial(std::span<const double> x,
   fit.count = x.size();
   fit.reason = OrderReason::fixed;
   fit.explanation =
-      "order " + std::to_string(order) + " given; R² = " + detail::fit_num(fit.r_squared);
+      "order " + std::to_string(order) + " given; R² = " + detail::r_squared_text(fit.r_squared);
   return fit;
 }
 
@@ -1508,7 +1600,8 @@ Expected<PolynomialFit> fit_polynomial(std::span<const double> x,
 /// R² passes the threshold (it would be fitting noise); after `patience` such orders in a row the
 /// best is returned (`penalty_stopped`). Running past `max_order` gives `max_order_reached`,
 /// running out of samples or distinct x values gives `data_limited`; both return the best.
-/// `explanation` states the figures.
+/// With the default `r_squared_threshold` of 1 the criterion alone decides (R² reaches 1 only on
+/// exact data). `explanation` states the figures (an R² near 1 as "1 - 1.4e-04").
 /// \param[in] x abscissae [any unit]
 /// \param[in] y ordinates [any unit], as many as `x`
 /// \param[in] options orders, threshold, criterion and patience
@@ -1536,7 +1629,7 @@ Expected<PolynomialFit> fit_polynomial_escalating(std::span<const double> x,
   auto finish = [&](OrderReason reason, const std::string& why) {
     best.reason = reason;
     best.explanation = "order " + std::to_string(best.order) +
-                       ", R² = " + detail::fit_num(best.r_squared) + " (threshold " + thr +
+                       ", R² = " + detail::r_squared_text(best.r_squared) + " (threshold " + thr +
                        "): " + why;
     return best;
   };
