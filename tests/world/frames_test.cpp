@@ -1,6 +1,7 @@
 // Workpiece frames: the three-point frame against hand-computed frames, refusal of degenerate
 // input with the measure in the message, the plane-edge-corner refinement on a synthetic table,
 // and the cabinet's vision frame.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -11,9 +12,11 @@
 #include <Eigen/Geometry>
 
 #include <forcesense/world/frames.hpp>
+#include <forcesense/world/model.hpp>
 
 #include "support/catch.hpp"
 #include "support/compiled_fits.hpp"
+#include "support/definiteness.hpp"
 
 using Catch::Matchers::WithinAbs;
 using Catch::Matchers::WithinRel;
@@ -509,4 +512,153 @@ TEST_CASE("a plane fitted to many touches fixes z better than three touches", "[
   }
   INFO("mean normal error: 3 touches " << err3 / trials << " rad, 12 touches " << err12 / trials);
   CHECK(err12 < 0.75 * err3);  // observed about 0.6
+}
+
+TEST_CASE(
+    "the three-point frame reports its conditioning and an orientation covariance that "
+    "matches Monte Carlo",
+    "[world][frames][quality]") {
+  // 0.1 m edges, 0.1 mm touch noise per coordinate. "thin": p3 at sine 0.0102 from p2 - p1,
+  // just above the default min_sine of 0.01 (z errors of several degrees); "good": a right
+  // triangle.
+  constexpr double sd = 1e-4;
+  const forcesense::FrameTolerances tol;
+  const double a = std::asin(0.0102);
+
+  struct Case {
+    const char* name;
+    Vector3 p3;
+    double max_z_sd;  // [rad]: expected order of the z-axis error
+  };
+
+  const Case cases[] = {{"thin", Vector3(0.1 * std::cos(a), 0.1 * std::sin(a), 0.0), 0.5},
+                        {"good", Vector3(0.0, 0.1, 0.0), 0.01}};
+  const Vector3 p1(0.4, -0.1, 0.8);
+  const Vector3 p2 = p1 + Vector3(0.1, 0.0, 0.0);
+  for (const Case& c : cases) {
+    INFO("case " << c.name);
+    const Vector3 p3 = p1 + c.p3;
+    const auto T = forcesense::frame_from_three_points(p1, p2, p3, tol, sd);
+    REQUIRE(T);
+    // Smallest height = twice the area over the longest edge.
+    const double area2 = 0.1 * c.p3.y();
+    const double longest = std::max({0.1, c.p3.norm(), (c.p3 - Vector3(0.1, 0, 0)).norm()});
+    CHECK_THAT(T->conditioning, WithinRel(area2 / (longest * longest), 1e-9));
+    CHECK(T->touch_sd == sd);
+    // Monte Carlo: sd of each rotation-vector component (world axes) of Exp(φ) = R_noisy Rᵀ.
+    std::mt19937 rng(Catch::rngSeed());
+    std::normal_distribution<double> n(0.0, sd);
+    Eigen::Vector3d sum_sq = Eigen::Vector3d::Zero();
+    double z_sq = 0.0;
+    int used = 0;
+    constexpr int trials = 4000;
+    for (int i = 0; i < trials; ++i) {
+      const Vector3 q1 = p1 + Vector3(n(rng), n(rng), n(rng));
+      const Vector3 q2 = p2 + Vector3(n(rng), n(rng), n(rng));
+      const Vector3 q3 = p3 + Vector3(n(rng), n(rng), n(rng));
+      forcesense::FrameTolerances loose;
+      loose.min_sine = 1e-9;
+      const auto Ti = forcesense::frame_from_three_points(q1, q2, q3, loose);
+      REQUIRE(Ti);
+      const Eigen::AngleAxisd aa(Ti->linear() * T->linear().transpose());
+      sum_sq += (aa.angle() * aa.axis()).cwiseAbs2();
+      const double cz = std::clamp(Ti->linear().col(2).dot(T->linear().col(2)), -1.0, 1.0);
+      z_sq += std::acos(cz) * std::acos(cz);
+      ++used;
+    }
+    const Eigen::Vector3d empirical = (sum_sq / used).cwiseSqrt();
+    const Eigen::Vector3d predicted = T->orientation_covariance.diagonal().cwiseSqrt();
+    INFO("predicted sd " << predicted.transpose() << " rad, empirical " << empirical.transpose());
+    INFO("z axis: predicted " << T->z_axis_sd() << " rad, empirical " << std::sqrt(z_sq / used));
+    // Components above a tenth of the largest (the others are ~0 and dominated by second order).
+    for (int k = 0; k < 3; ++k) {
+      if (predicted(k) > 0.1 * predicted.maxCoeff()) {
+        CHECK_THAT(empirical(k), WithinRel(predicted(k), 0.2));
+      }
+    }
+    CHECK_THAT(std::sqrt(z_sq / used), WithinRel(T->z_axis_sd(), 0.2));
+    CHECK(T->z_axis_sd() < c.max_z_sd);
+    CHECK(forcesense::test::eigenvalues_above(
+        T->covariance + 1e-18 * forcesense::Matrix6::Identity(), 0.0));
+  }
+  SECTION("without a stated touch noise the covariance is zero and the quality still given") {
+    const auto T = forcesense::frame_from_three_points({0, 0, 0}, {1, 0, 0}, {0, 1, 0});
+    REQUIRE(T);
+    CHECK(T->orientation_covariance.isZero(0.0));
+    CHECK_THAT(T->conditioning, WithinRel(1.0 / 2.0, 1e-12));  // height 1/sqrt2 over sqrt2
+    CHECK_THAT(T->sine, WithinRel(1.0, 1e-12));
+    const Isometry3 plain = *T;  // existing callers use it as an Isometry3
+    CHECK(plain.isApprox(Isometry3::Identity()));
+  }
+}
+
+TEST_CASE(
+    "frame tolerances that are not positive and a frame builder with a NaN guess are "
+    "refused",
+    "[world][frames]") {
+  for (const double bad : {0.0, -0.01}) {
+    forcesense::FrameTolerances tol;
+    tol.min_sine = bad;
+    // Exactly collinear points: a zero threshold used to give an "ok" frame with det 0.
+    const auto T = forcesense::frame_from_three_points({0, 0, 0}, {1, 0, 0}, {2, 0, 0}, tol);
+    REQUIRE_FALSE(T);
+    CHECK(T.code() == Errc::invalid_argument);
+    check_contains(T.error().message, "min_sine");
+    forcesense::FrameTolerances len;
+    len.min_length = bad;
+    const auto U = forcesense::frame_from_three_points({0, 0, 0}, {0, 0, 0}, {0, 1, 0}, len);
+    REQUIRE_FALSE(U);
+    CHECK(U.code() == Errc::invalid_argument);
+    FrameBuilder b(Isometry3::Identity(), tol);
+    CHECK(b.add_plane(Vector3::UnitZ(), 0.5).code() == Errc::invalid_argument);
+    CHECK(b.status().code() == Errc::invalid_argument);
+  }
+  Isometry3 guess = Isometry3::Identity();
+  guess.translation().x() = std::numeric_limits<double>::quiet_NaN();
+  FrameBuilder b(guess);
+  CHECK(b.status().code() == Errc::not_finite);
+  const auto s = b.add_plane({0, 0, 0}, {1, 0, 0}, {0, 1, 0});
+  REQUIRE_FALSE(s);
+  CHECK(s.code() == Errc::not_finite);
+  check_contains(s.error().message, "initial guess");
+  CHECK(b.fixed().total() == 0);
+  Isometry3 sheared = Isometry3::Identity();
+  sheared.linear()(0, 1) = 0.5;
+  FrameBuilder c(sheared);
+  CHECK(c.add_plane(Vector3::UnitZ(), 0.0).code() == Errc::invalid_argument);
+  CHECK(FrameBuilder().status());
+}
+
+TEST_CASE("add_edge refuses touches closer than min_length once projected onto the plane",
+          "[world][frames]") {
+  FrameBuilder b;
+  REQUIRE(b.add_plane(Vector3::UnitZ(), 0.0));
+  // 3 µm apart, but 0.5 µm across the plane: below the default min_length of 1 µm.
+  const auto s = b.add_edge(Vector3(0.2, 0.1, 0.0), Vector3(0.2 + 0.5e-6, 0.1, 2.96e-6));
+  REQUIRE_FALSE(s);
+  CHECK(s.code() == Errc::degenerate);
+  check_contains(s.error().message, "projected");
+  CHECK(b.fixed().total() == 3);
+  CHECK(b.add_edge(Vector3(0.2, 0.1, 0.0), Vector3(0.3, 0.1, 1e-3)));
+  CHECK(b.fixed().total() == 5);
+}
+
+TEST_CASE(
+    "the direction form of the vision frame carries a heading variance and enters a world "
+    "model",
+    "[world][frames][vision]") {
+  forcesense::VisionFrameOptions options;
+  options.latch_covariance = Matrix3::Identity() * 1e-6;
+  options.vertical_sd = 0.01;
+  options.direction_sd = 0.02;
+  const Vector3 d = Vector3(1.0, 0.0, 0.5).normalized();  // horizontal part 0.894
+  const auto f = forcesense::vision_frame(Vector3(0.8, 0.1, 0.9), d, Vector3::UnitX(), options);
+  REQUIRE(f);
+  CHECK_THAT(f->yaw_sd, WithinRel(0.02 / (2.0 / std::sqrt(5.0)), 1e-12));
+  CHECK_THAT(f->covariance(5, 5), WithinRel(f->yaw_sd * f->yaw_sd, 1e-12));
+  forcesense::WorldModel model;
+  CHECK(model.add("workpiece", forcesense::frame_feature(*f), forcesense::Source::vision, 0.0));
+  options.direction_sd = -1.0;
+  CHECK(forcesense::vision_frame(Vector3::Zero(), d, Vector3::UnitX(), options).code() ==
+        Errc::invalid_argument);
 }

@@ -20,6 +20,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <span>
 #include <string>
@@ -34,13 +35,50 @@
 
 namespace forcesense {
 
-/// \brief Thresholds below which frame geometry is refused as degenerate.
+/// \brief Thresholds below which frame geometry is refused as degenerate. Both must be positive
+/// (a zero threshold would accept exactly collinear or coincident points).
 struct FrameTolerances {
   /// Smallest accepted sine of the angle between two directions that must span a plane
-  /// (edge vectors of three points, an edge and a face normal) [-]. 0.01 is about 0.57 degrees.
+  /// (edge vectors of three points, an edge and a face normal) [-], 0 < min_sine <= 1. 0.01 is
+  /// about 0.57 degrees.
   double min_sine = 0.01;
-  /// Smallest accepted distance between two points that must be distinct [m].
+  /// Smallest accepted distance between two points that must be distinct [m], > 0.
   double min_length = 1e-6;
+};
+
+/// \brief The frame of three points with its quality: `T_world_workpiece` itself (this type is an
+/// `Isometry3`), how well the triangle conditions it, and the orientation uncertainty from the
+/// stated touch noise.
+struct ThreePointFrame : Isometry3 {
+  /// \brief The identity frame, zero quality.
+  ThreePointFrame() : Isometry3(Isometry3::Identity()) {}
+
+  /// Smallest height of the triangle p1 p2 p3 over its longest edge [-]: 0 for collinear points,
+  /// sqrt(3)/2 = 0.866 for an equilateral triangle. With touch noise σ on a triangle of longest
+  /// edge L, the tilt error of z grows like σ / (L · conditioning).
+  double conditioning = 0.0;
+  /// Sine of the angle between p2 - p1 and p3 - p1 (the measure `min_sine` bounds) [-].
+  double sine = 0.0;
+  /// Standard deviation of each touch coordinate the covariance assumes [m].
+  double touch_sd = 0.0;
+  /// First-order covariance of the frame's orientation for isotropic touch noise `touch_sd` on
+  /// every coordinate of p1, p2, p3: of the rotation vector φ in world axes, `R_true = Exp(φ) R`
+  /// (the chart of `FrameFeature`) [rad²]; zero when `touch_sd` is 0.
+  Matrix3 orientation_covariance = Matrix3::Zero();
+  /// Covariance of the origin (p1) [m²]: touch_sd² I.
+  Matrix3 origin_covariance = Matrix3::Zero();
+
+  /// \brief RMS angle between the estimated and the true z axis (the plane normal) [rad]:
+  /// sqrt(tr((I - z zᵀ) Σ_φ)).
+  [[nodiscard]] double z_axis_sd() const {
+    const Vector3 z = linear().col(2);
+    return std::sqrt(std::max(
+        0.0, ((Matrix3::Identity() - z * z.transpose()) * orientation_covariance).trace()));
+  }
+
+  /// \brief Covariance over (origin [m], rotation vector [rad]) in the chart of `FrameFeature`
+  /// (the origin p1 and the rotation are correlated through p1; first order).
+  Matrix6 covariance = Matrix6::Zero();
 };
 
 namespace detail {
@@ -60,6 +98,19 @@ inline Error not_finite_error(const char* where, const char* what) {
                     std::string(where) + ": " + what + " holds NaN or Inf; check the sensor data");
 }
 
+inline Status check_tolerances(const char* where, const FrameTolerances& tol) {
+  if (!(std::isfinite(tol.min_sine) && tol.min_sine > 0.0 && tol.min_sine <= 1.0) ||
+      !(std::isfinite(tol.min_length) && tol.min_length > 0.0)) {
+    return make_error(Errc::invalid_argument,
+                      std::string(where) +
+                          ": tolerances need 0 < min_sine <= 1 and min_length > 0 "
+                          "(got min_sine = " +
+                          world_number(tol.min_sine) +
+                          ", min_length = " + world_number(tol.min_length) + ")");
+  }
+  return {};
+}
+
 inline Error coincident_error(const char* where, const char* what, double distance, double limit) {
   return make_error(Errc::degenerate, std::string(where) + ": " + what +
                                           " coincide: distance = " + world_number(distance) +
@@ -76,6 +127,32 @@ inline Matrix3 rotation_from_zx(const Vector3& z, const Vector3& x) noexcept {
   return R;
 }
 
+// Rotation of the three-point frame (equations 5-23 to 5-26), for non-degenerate points.
+inline Matrix3 three_point_rotation(const Vector3& p1, const Vector3& p2, const Vector3& p3) {
+  const Vector3 x = (p2 - p1).normalized();
+  const Vector3 z = x.cross(p3 - p1).normalized();
+  return rotation_from_zx(z, x);
+}
+
+// Rotation vector φ with Exp(φ) = R.
+inline Vector3 rotation_vector(const Matrix3& R) {
+  const Eigen::AngleAxisd aa(R);
+  return aa.angle() * aa.axis();
+}
+
+// Smallest height of the triangle over its longest edge; 0 for a degenerate triangle.
+inline double triangle_conditioning(const Vector3& p1, const Vector3& p2, const Vector3& p3) {
+  const double a = (p2 - p1).norm();
+  const double b = (p3 - p2).norm();
+  const double c = (p1 - p3).norm();
+  const double longest = std::max({a, b, c});
+  if (!(longest > 0.0)) {
+    return 0.0;
+  }
+  const double area2 = (p2 - p1).cross(p3 - p1).norm();  // twice the area
+  return area2 / (longest * longest);                    // smallest height = 2 area / longest edge
+}
+
 }  // namespace detail
 
 /// \brief The frame of three points: origin at p1, x toward p2, z normal to the plane of the
@@ -85,21 +162,38 @@ inline Matrix3 rotation_from_zx(const Vector3& z, const Vector3& x) noexcept {
 /// `z = x × (p3 − p1) / |x × (p3 − p1)|`, `y = z × x`, origin at p1. So p3 lies on the +y side
 /// of the x axis, and the z axis points toward a viewer who sees p1, p2, p3 counter-clockwise.
 ///
+/// Passing the thresholds says nothing about accuracy: just above `min_sine` the z axis can be
+/// tens of degrees off for sub-millimetre touch noise. The result therefore carries its
+/// `conditioning` and, for a stated `touch_sd`, the first-order covariance of its orientation
+/// (the Jacobian of the rotation vector with respect to the nine coordinates, by central
+/// differences, times touch_sd²); check `z_axis_sd()` or `orientation_covariance` before use.
+///
 /// \param[in] p1  origin of the frame, in the world frame [m]
 /// \param[in] p2  a point on the +x axis, in the world frame [m]
 /// \param[in] p3  a point in the x-y plane on the +y side, in the world frame [m]
 /// \param[in] tol degeneracy thresholds
-/// \return `T_world_workpiece`, or an error: `not_finite` for NaN/Inf input; `degenerate` when
-///   p2 or p3 is within `tol.min_length` of p1, or when the sine of the angle between p2 − p1
-///   and p3 − p1 (`|x × v| / (|x| |v|)`) is below `tol.min_sine` (nearly collinear points); the
-///   message gives the measure and the threshold.
-inline Expected<Isometry3> frame_from_three_points(const Vector3& p1,
-                                                   const Vector3& p2,
-                                                   const Vector3& p3,
-                                                   const FrameTolerances& tol = {}) {
+/// \param[in] touch_sd standard deviation of each coordinate of each touch [m], >= 0; 0 gives
+///   zero covariances
+/// \return `T_world_workpiece` with its quality, or an error: `not_finite` for NaN/Inf input;
+///   `invalid_argument` for thresholds that are not positive or a negative `touch_sd`;
+///   `degenerate` when p2 or p3 is within `tol.min_length` of p1, or when the sine of the angle
+///   between p2 − p1 and p3 − p1 (`|x × v| / (|x| |v|)`) is below `tol.min_sine` (nearly
+///   collinear points); the message gives the measure and the threshold.
+inline Expected<ThreePointFrame> frame_from_three_points(const Vector3& p1,
+                                                         const Vector3& p2,
+                                                         const Vector3& p3,
+                                                         const FrameTolerances& tol = {},
+                                                         double touch_sd = 0.0) {
   constexpr const char* where = "frame_from_three_points";
-  if (!p1.allFinite() || !p2.allFinite() || !p3.allFinite()) {
-    return detail::not_finite_error(where, "a point");
+  if (!p1.allFinite() || !p2.allFinite() || !p3.allFinite() || !std::isfinite(touch_sd)) {
+    return detail::not_finite_error(where, "a point or touch_sd");
+  }
+  if (Status s = detail::check_tolerances(where, tol); !s) {
+    return s.error();
+  }
+  if (!(touch_sd >= 0.0)) {
+    return make_error(Errc::invalid_argument, std::string(where) + ": touch_sd = " +
+                                                  detail::world_number(touch_sd) + " m < 0");
   }
   const Vector3 e = p2 - p1;
   const Vector3 v = p3 - p1;
@@ -119,11 +213,37 @@ inline Expected<Isometry3> frame_from_three_points(const Vector3& p1,
                           " < min_sine = " + detail::world_number(tol.min_sine) +
                           "; touch p3 farther from the line through p1 and p2");
   }
-  const Vector3 x = e.normalized();
-  const Vector3 z = x.cross(v).normalized();
-  Isometry3 T = Isometry3::Identity();
-  T.linear() = detail::rotation_from_zx(z, x);
+  ThreePointFrame T;
+  T.linear() = detail::three_point_rotation(p1, p2, p3);
   T.translation() = p1;
+  T.sine = sine;
+  T.conditioning = detail::triangle_conditioning(p1, p2, p3);
+  T.touch_sd = touch_sd;
+  if (touch_sd > 0.0) {
+    // J = ∂φ/∂(p1, p2, p3), φ = log(R(p + h e_i) R(p)ᵀ), by central differences.
+    const double h = 1e-6 * std::max(e.norm(), v.norm());
+    const Matrix3 Rt = T.linear().transpose();
+    Eigen::Matrix<double, 3, 9> J;
+    for (int i = 0; i < 9; ++i) {
+      std::array<Vector3, 3> plus{p1, p2, p3};
+      std::array<Vector3, 3> minus{p1, p2, p3};
+      plus[static_cast<std::size_t>(i / 3)](i % 3) += h;
+      minus[static_cast<std::size_t>(i / 3)](i % 3) -= h;
+      const Vector3 a =
+          detail::rotation_vector(detail::three_point_rotation(plus[0], plus[1], plus[2]) * Rt);
+      const Vector3 b =
+          detail::rotation_vector(detail::three_point_rotation(minus[0], minus[1], minus[2]) * Rt);
+      J.col(i) = (a - b) / (2.0 * h);
+    }
+    const double var = touch_sd * touch_sd;
+    T.orientation_covariance = var * J * J.transpose();
+    T.origin_covariance = var * Matrix3::Identity();
+    // Origin p1 = the first three coordinates: cov(p1, φ) = var J₁ᵀ.
+    T.covariance.topLeftCorner<3, 3>() = T.origin_covariance;
+    T.covariance.bottomRightCorner<3, 3>() = T.orientation_covariance;
+    T.covariance.bottomLeftCorner<3, 3>() = var * J.leftCols<3>();
+    T.covariance.topRightCorner<3, 3>() = var * J.leftCols<3>().transpose();
+  }
   return T;
 }
 
@@ -144,6 +264,11 @@ struct VisionFrameOptions {
   double vertical_sd = 0.0;
   /// Noise of each cloud coordinate for the line fit [m]; 0 estimates it from the residuals.
   double cloud_point_sd = 0.0;
+  /// Standard deviation of each tilt of a line direction given directly (the direction overload
+  /// of `vision_frame`) [rad]; the heading about `up` then has sd `direction_sd / |d_h|`, d_h the
+  /// direction's horizontal part. 0 treats the direction as exact (a singular covariance that a
+  /// `WorldModel` refuses). The fitted-line overloads take the tilts from the fit instead.
+  double direction_sd = 0.0;
 };
 
 /// \brief The cabinet's vision frame and what is known about it.
@@ -169,7 +294,8 @@ struct VisionFrame {
 /// \param[in] line_direction direction of the line fitted beside the latch, world frame [-]
 /// \param[in] x_hint         a direction x should point along, world frame [-]
 /// \param[in] options        vertical, threshold and uncertainty settings
-/// \return the frame with `yaw_sd` 0, or an error: `not_finite`; `degenerate` when
+/// \return the frame with `yaw_sd` = `options.direction_sd / |d_h|`, or an error: `not_finite`;
+///   `invalid_argument` for a negative `direction_sd` or `vertical_sd`; `degenerate` when
 ///   `options.up` or the direction is zero, or the sine of the line's angle to vertical,
 ///   `|d × up| / (|d| |up|)`, is below `options.min_sine_to_vertical` (nearly vertical line)
 template <class = void>
@@ -180,8 +306,12 @@ Expected<VisionFrame> vision_frame(const Vector3& latch_point,
   constexpr const char* where = "vision_frame";
   if (!latch_point.allFinite() || !line_direction.allFinite() || !x_hint.allFinite() ||
       !options.up.allFinite() || !options.latch_covariance.allFinite() ||
-      !std::isfinite(options.vertical_sd)) {
+      !std::isfinite(options.vertical_sd) || !std::isfinite(options.direction_sd)) {
     return detail::not_finite_error(where, "an input");
+  }
+  if (!(options.direction_sd >= 0.0) || !(options.vertical_sd >= 0.0)) {
+    return make_error(Errc::invalid_argument,
+                      std::string(where) + ": options.direction_sd and vertical_sd must be >= 0");
   }
   if (!(options.up.norm() > 0.0) || !(line_direction.norm() > 0.0)) {
     return make_error(Errc::degenerate,
@@ -211,6 +341,11 @@ Expected<VisionFrame> vision_frame(const Vector3& latch_point,
   const Matrix3 vertical = z * z.transpose();
   f.covariance.bottomRightCorner<3, 3>() =
       options.vertical_sd * options.vertical_sd * (Matrix3::Identity() - vertical);
+  // A tilt t of d toward y = z × x turns x about z by t / |d_h| (y ⟂ d, so every tilt direction
+  // of sd direction_sd contributes its component along y).
+  const double horizontal = (d - d.dot(z) * z).norm();
+  f.yaw_sd = options.direction_sd / horizontal;
+  f.covariance.bottomRightCorner<3, 3>() += f.yaw_sd * f.yaw_sd * vertical;
   return f;
 }
 
@@ -228,7 +363,9 @@ Expected<VisionFrame> vision_frame(const Vector3& latch_point,
                                    const Line3Fit& line,
                                    const Vector3& x_hint,
                                    const VisionFrameOptions& options = {}) {
-  auto f = vision_frame(latch_point, line.direction, x_hint, options);
+  VisionFrameOptions direction_options = options;
+  direction_options.direction_sd = 0.0;
+  auto f = vision_frame(latch_point, line.direction, x_hint, direction_options);
   if (!f) {
     return f;
   }
@@ -302,11 +439,20 @@ struct FixedDofs {
 class FrameBuilder {
  public:
   /// \brief Starts from a guess of the workpiece frame.
+  ///
+  /// A guess with NaN/Inf or a non-rotation, or thresholds that are not positive, are not
+  /// refused here (a constructor has no result) but by `status()` and by every step, which then
+  /// fail and change nothing.
   /// \param[in] T_world_guess initial guess of `T_world_workpiece` (e.g. a vision frame) [m]
-  /// \param[in] tol degeneracy thresholds used by every step
+  /// \param[in] tol degeneracy thresholds used by every step, both > 0
   explicit FrameBuilder(const Isometry3& T_world_guess = Isometry3::Identity(),
                         const FrameTolerances& tol = {})
       : guess_(T_world_guess), frame_(T_world_guess), tol_(tol) {}
+
+  /// \brief Whether the builder can be used: ok, or `not_finite` for a guess holding NaN/Inf,
+  /// `invalid_argument` for a guess whose rotation is not orthonormal with det +1 (|RᵀR − I| >
+  /// 1e-6) or for thresholds that are not positive.
+  [[nodiscard]] Status status() const { return check_setup("FrameBuilder"); }
 
   /// \brief Fixes the face plane from three touches on it; z becomes its normal.
   ///
@@ -319,6 +465,9 @@ class FrameBuilder {
   /// \param[in] p3 third touch on the face, in the world frame [m]
   /// \return ok, or the errors of `frame_from_three_points` (non-finite, coincident, collinear)
   Status add_plane(const Vector3& p1, const Vector3& p2, const Vector3& p3) {
+    if (Status s = check_setup("FrameBuilder::add_plane"); !s) {
+      return s;
+    }
     auto T = frame_from_three_points(p1, p2, p3, tol_);
     if (!T) {
       return Error{T.error().code, "FrameBuilder::add_plane: " + T.error().message};
@@ -336,6 +485,9 @@ class FrameBuilder {
   /// \return ok; `not_finite` for NaN/Inf; `degenerate` when `|normal| < tol.min_length`
   Status add_plane(const Vector3& normal, double offset) {
     constexpr const char* where = "FrameBuilder::add_plane";
+    if (Status s = check_setup(where); !s) {
+      return s;
+    }
     if (!normal.allFinite() || !std::isfinite(offset)) {
       return detail::not_finite_error(where, "the plane");
     }
@@ -372,12 +524,21 @@ class FrameBuilder {
   ///   `tol.min_sine` (sine of its angle to the normal) of the plane normal
   Status add_edge(const Vector3& p1, const Vector3& p2) {
     constexpr const char* where = "FrameBuilder::add_edge";
+    if (Status s = check_setup(where); !s) {
+      return s;
+    }
     if (!p1.allFinite() || !p2.allFinite()) {
       return detail::not_finite_error(where, "a touch");
     }
+    if (!has_plane_) {
+      return make_error(Errc::invalid_argument,
+                        std::string(where) + ": no plane yet; call add_plane first");
+    }
     const Vector3 d = p2 - p1;
-    if (d.norm() < tol_.min_length) {
-      return detail::coincident_error(where, "p1 and p2", d.norm(), tol_.min_length);
+    const double projected = (d - d.dot(normal_) * normal_).norm();
+    if (projected < tol_.min_length) {
+      return detail::coincident_error(where, "p1 and p2 projected onto the plane", projected,
+                                      tol_.min_length);
     }
     return set_edge(p1, d, true, where);
   }
@@ -390,6 +551,9 @@ class FrameBuilder {
   ///   `|direction| < tol.min_length` or it is within `tol.min_sine` of the plane normal
   Status add_edge_line(const Vector3& point, const Vector3& direction) {
     constexpr const char* where = "FrameBuilder::add_edge_line";
+    if (Status s = check_setup(where); !s) {
+      return s;
+    }
     if (!point.allFinite() || !direction.allFinite()) {
       return detail::not_finite_error(where, "the line");
     }
@@ -407,6 +571,9 @@ class FrameBuilder {
   /// \return ok; `invalid_argument` before an edge; `not_finite` for NaN/Inf
   Status add_corner(const Vector3& p) {
     constexpr const char* where = "FrameBuilder::add_corner";
+    if (Status s = check_setup(where); !s) {
+      return s;
+    }
     if (!p.allFinite()) {
       return detail::not_finite_error(where, "the touch");
     }
@@ -444,6 +611,20 @@ class FrameBuilder {
   }
 
  private:
+  [[nodiscard]] Status check_setup(const char* where) const {
+    if (!guess_.matrix().allFinite()) {
+      return detail::not_finite_error(where, "the initial guess");
+    }
+    const Matrix3 R = guess_.linear();
+    if ((R.transpose() * R - Matrix3::Identity()).norm() > 1e-6 || !(R.determinant() > 0.0)) {
+      return make_error(Errc::invalid_argument,
+                        std::string(where) +
+                            ": the initial guess is not a rotation (|RᵀR - I| > 1e-6 or det <= "
+                            "0); pass a rigid transform");
+    }
+    return detail::check_tolerances(where, tol_);
+  }
+
   Status set_plane(Vector3 n, double d, const char* where) {
     const Vector3 z_now = frame_.linear().col(2);
     if (n.dot(z_now) <= -tol_.min_sine) {
