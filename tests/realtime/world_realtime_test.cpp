@@ -77,6 +77,13 @@ TEST_CASE("updating existing world-model features allocates nothing", "[realtime
   const forcesense::test::AllocationCounter counter;
   for (int cycle = 0; cycle < 100; ++cycle) {
     const double t = 1.0 + 0.02 * cycle;
+    // Each cycle a new measurement (the model refuses the same one twice), well inside the gate.
+    mp.position.x() += 1e-9;
+    mpl.offset += 1e-9;
+    ml.point.x() += 1e-9;
+    mc.radius += 1e-9;
+    mf.T_world_frame.translation().x() += 1e-9;
+    mcv.coefficients(0) += 1e-9;
     fused += model.fuse("latch", mp, Source::touch, t).ok() ? 1 : 0;
     fused += model.fuse("door_face", mpl, Source::touch, t).ok() ? 1 : 0;
     fused += model.fuse("hinge", ml, Source::touch, t).ok() ? 1 : 0;

@@ -76,6 +76,14 @@ double chi2_quantile(int k, double prob) {
 
 const double three_sigma_probability = std::erf(3.0 / std::sqrt(2.0));  // 0.99730
 
+// The consistency trials check the filter itself, so they fuse past the gate (which would refuse
+// ~0.3 % of them); the gate has its own tests.
+forcesense::FuseOptions forced() {
+  forcesense::FuseOptions o;
+  o.force = true;
+  return o;
+}
+
 // A random covariance with the given standard deviations and random correlations up to ~0.5.
 template <int N>
 Eigen::Matrix<double, N, N> random_covariance(std::mt19937& rng,
@@ -227,9 +235,11 @@ TEST_CASE("fusing two points equals the closed-form information-weighted mean",
   CHECK(forcesense::test::eigenvalues_above(vision.covariance - f->covariance, 0.0));
   CHECK(forcesense::test::eigenvalues_above(touch.covariance - f->covariance, 0.0));
 
-  SECTION("n equal touches shrink the covariance to (Yv + n Yt)^-1") {
+  SECTION("n independent touches of equal covariance shrink it to (Yv + n Yt)^-1") {
     for (int i = 1; i < 10; ++i) {
-      REQUIRE(model.fuse("latch", touch, Source::touch, 2.0 + i).ok());
+      PointFeature next = touch;
+      next.position.x() += 1e-5 * i;  // another touch: a different value
+      REQUIRE(model.fuse("latch", next, Source::touch, 2.0 + i).ok());
     }
     const Matrix3 P10 = (Yv + 10.0 * Yt).inverse();
     CHECK_THAT((model.find<PointFeature>("latch")->covariance - P10).norm(), WithinAbs(0.0, 1e-14));
@@ -252,7 +262,7 @@ TEST_CASE("point fusion is consistent: error within the reported 3 sigma in >= 9
     touch.position = truth + draw<3>(rng, touch.covariance);
     WorldModel model(4);
     REQUIRE(model.add("latch", vision, Source::vision, 0.0).ok());
-    const auto r = model.fuse("latch", touch, Source::touch, 1.0);
+    const auto r = model.fuse("latch", touch, Source::touch, 1.0, forced());
     REQUIRE(r.ok());
     const PointFeature& f = *model.find<PointFeature>("latch");
     stats.add(truth - f.position, f.covariance, r.nis);
@@ -294,7 +304,7 @@ TEST_CASE("plane fusion is consistent and shrinks the covariance",
     }
     WorldModel model(4);
     REQUIRE(model.add("door_face", vision, Source::vision, 0.0).ok());
-    const auto r = model.fuse("door_face", touch, Source::touch, 1.0);
+    const auto r = model.fuse("door_face", touch, Source::touch, 1.0, forced());
     REQUIRE(r.ok());
     const PlaneFeature& f = *model.find<PlaneFeature>("door_face");
     Eigen::Vector3d e;
@@ -343,7 +353,7 @@ TEST_CASE("line (hinge axis) fusion is consistent", "[world][model][line][fusion
     }
     WorldModel model(4);
     REQUIRE(model.add("hinge", vision, Source::vision, 0.0).ok());
-    const auto r = model.fuse("hinge", touch, Source::touch, 1.0);
+    const auto r = model.fuse("hinge", touch, Source::touch, 1.0, forced());
     REQUIRE(r.ok());
     const LineFeature& f = *model.find<LineFeature>("hinge");
     // Where the true line crosses the plane through f.point perpendicular to f.direction.
@@ -390,7 +400,7 @@ TEST_CASE("circle (door arc and hinge) fusion is consistent and shrinks the cova
     }
     WorldModel model(4);
     REQUIRE(model.add("door_arc", vision, Source::vision, 0.0).ok());
-    const auto r = model.fuse("door_arc", touch, Source::touch, 1.0);
+    const auto r = model.fuse("door_arc", touch, Source::touch, 1.0, forced());
     REQUIRE(r.ok());
     const CircleFeature& f = *model.find<CircleFeature>("door_arc");
     Eigen::Matrix<double, 6, 1> e;
@@ -431,7 +441,7 @@ TEST_CASE("frame fusion is consistent", "[world][model][frame][fusion]") {
     const FrameFeature touch = measure(1e-3, 0.3 * deg);
     WorldModel model(4);
     REQUIRE(model.add("workpiece", vision, Source::vision, 0.0).ok());
-    const auto r = model.fuse("workpiece", touch, Source::touch, 1.0);
+    const auto r = model.fuse("workpiece", touch, Source::touch, 1.0, forced());
     REQUIRE(r.ok());
     const FrameFeature& f = *model.find<FrameFeature>("workpiece");
     const Eigen::AngleAxisd aa(T_true.linear() * f.T_world_frame.linear().transpose());
@@ -461,7 +471,7 @@ TEST_CASE("curve fusion is consistent and refuses another order", "[world][model
     touch.coefficients = truth + draw<3>(rng, Pt);
     WorldModel model(2);
     REQUIRE(model.add("profile", vision, Source::vision, 0.0).ok());
-    const auto r = model.fuse("profile", touch, Source::touch, 1.0);
+    const auto r = model.fuse("profile", touch, Source::touch, 1.0, forced());
     REQUIRE(r.ok());
     const CurveFeature& f = *model.find<CurveFeature>("profile");
     REQUIRE(f.order() == 2);
@@ -639,4 +649,129 @@ TEST_CASE("a measurement with the opposite sign fuses like the same plane",
   CHECK_THAT(fa.offset - fb.offset, WithinAbs(0.0, 1e-9));
   CHECK_THAT((fa.covariance - fb.covariance).norm(), WithinAbs(0.0, 1e-12));
   CHECK(fa.normal.dot(vision.normal) > 0.99);
+}
+
+TEST_CASE("the consistency gate refuses points 10 and 1000 sigma apart unless the caller insists",
+          "[world][model][gate]") {
+  PointFeature prior;
+  prior.position = Vector3(0.9, -0.1, 0.75);
+  prior.covariance = Matrix3::Identity() * 1e-6;  // 1 mm
+  for (const double sigmas : {10.0, 1000.0}) {
+    INFO(sigmas << " sigma apart");
+    WorldModel model;
+    REQUIRE(model.add("latch", prior, Source::vision, 0.0).ok());
+    PointFeature touch = prior;
+    // Apart by `sigmas` standard deviations of the difference (sd sqrt(2) mm along x).
+    touch.position.x() += sigmas * std::sqrt(2.0) * 1e-3;
+    const auto r = model.fuse("latch", touch, Source::touch, 1.0);
+    CHECK(r.status == FuseStatus::rejected_inconsistent);
+    CHECK_FALSE(r.ok());
+    CHECK_THAT(r.nis, WithinRel(sigmas * sigmas, 1e-9));
+    CHECK_THAT(r.gate, WithinAbs(13.9314, 1e-3));  // chi2(0.997, 3)
+    CHECK(model.find<PointFeature>("latch")->covariance == prior.covariance);
+    CHECK(model.find_record("latch")->measurements == 1);
+    forcesense::FuseOptions insist;
+    insist.force = true;
+    const auto f = model.fuse("latch", touch, Source::touch, 1.0, insist);
+    CHECK(f.status == FuseStatus::fused);
+    CHECK_THAT(f.nis, WithinRel(sigmas * sigmas, 1e-9));
+    CHECK(model.find_record("latch")->measurements == 2);
+  }
+  SECTION("a 2-sigma measurement passes and the gate's probability is configurable") {
+    WorldModel model;
+    REQUIRE(model.add("latch", prior, Source::vision, 0.0).ok());
+    PointFeature touch = prior;
+    touch.position.x() += 2.0 * std::sqrt(2.0) * 1e-3;
+    CHECK(model.gate_probability() == WorldModel::default_gate_probability);
+    REQUIRE(model.set_gate_probability(0.5).ok());  // chi2(0.5, 3) = 2.366 < NIS 4
+    CHECK(model.fuse("latch", touch, Source::touch, 1.0).status ==
+          FuseStatus::rejected_inconsistent);
+    REQUIRE(model.set_gate_probability(0.99).ok());
+    CHECK_THAT(model.gate_threshold(3), WithinAbs(11.3449, 1e-3));
+    CHECK(model.fuse("latch", touch, Source::touch, 1.0).ok());
+    CHECK(model.set_gate_probability(0.0).code() == Errc::invalid_argument);
+    CHECK(model.set_gate_probability(1.0).ok());
+    CHECK(std::isinf(model.gate_threshold(6)));
+  }
+  SECTION("consistent measurements pass at about the gate's rate") {
+    std::mt19937 rng(Catch::rngSeed());
+    int rejected = 0;
+    for (int trial = 0; trial < 2000; ++trial) {
+      WorldModel model(1);
+      PointFeature vision;
+      vision.covariance = random_covariance<3>(rng, Vector3(10e-3, 10e-3, 5e-3));
+      vision.position = draw<3>(rng, vision.covariance);
+      PointFeature touch;
+      touch.covariance = random_covariance<3>(rng, Vector3(1e-3, 3e-3, 1e-3));
+      touch.position = draw<3>(rng, touch.covariance);
+      REQUIRE(model.add("p", vision, Source::vision, 0.0).ok());
+      const auto r = model.fuse("p", touch, Source::touch, 1.0);
+      rejected += r.status == FuseStatus::rejected_inconsistent ? 1 : 0;
+    }
+    INFO(rejected << " of 2000 consistent measurements rejected (expected 0.3 %: 6)");
+    CHECK(rejected <= 20);
+  }
+}
+
+TEST_CASE("a measurement fused twice or a prior fused into itself is refused as a duplicate",
+          "[world][model][duplicate]") {
+  WorldModel model;
+  PointFeature prior;
+  prior.position = Vector3(0.9, -0.1, 0.75);
+  prior.covariance = Matrix3::Identity() * 1e-4;
+  REQUIRE(model.add("latch", prior, Source::vision, 0.0).ok());
+  PointFeature touch = prior;
+  touch.position.x() += 1e-3;
+  touch.covariance = Matrix3::Identity() * 1e-6;
+  REQUIRE(model.fuse("latch", touch, Source::touch, 1.0).ok());
+  const Matrix3 after_one = model.find<PointFeature>("latch")->covariance;
+  // The same measurement again: same source and time, then the same values at other times.
+  CHECK(model.fuse("latch", touch, Source::touch, 1.0).status == FuseStatus::rejected_duplicate);
+  for (int i = 2; i < 5; ++i) {
+    CHECK(model.fuse("latch", touch, Source::touch, static_cast<double>(i)).status ==
+          FuseStatus::rejected_duplicate);
+  }
+  CHECK(model.find<PointFeature>("latch")->covariance == after_one);
+  CHECK(model.find_record("latch")->measurements == 2);
+  // The prior into itself: as added, and the current estimate as a "measurement".
+  CHECK(model.fuse("latch", prior, Source::vision, 0.0).status == FuseStatus::rejected_duplicate);
+  CHECK(model.fuse("latch", prior, Source::operator_input, 7.0).status ==
+        FuseStatus::rejected_duplicate);
+  const PointFeature estimate = *model.find<PointFeature>("latch");
+  CHECK(model.fuse("latch", estimate, Source::touch, 8.0).status == FuseStatus::rejected_duplicate);
+  // Forcing overrides the gate, not the duplicate check.
+  forcesense::FuseOptions insist;
+  insist.force = true;
+  CHECK(model.fuse("latch", touch, Source::touch, 9.0, insist).status ==
+        FuseStatus::rejected_duplicate);
+  // Another touch at the same source and time is taken for the same one unless ids tell apart.
+  PointFeature second = touch;
+  second.position.y() += 1e-3;
+  CHECK(model.fuse("latch", second, Source::touch, 1.0).status == FuseStatus::rejected_duplicate);
+  forcesense::FuseOptions id;
+  id.id = 42;
+  CHECK(model.fuse("latch", second, Source::touch, 1.0, id).ok());
+  PointFeature third = second;
+  third.position.z() += 1e-3;
+  CHECK(model.fuse("latch", third, Source::touch, 10.0, id).status ==
+        FuseStatus::rejected_duplicate);
+  id.id = 43;
+  CHECK(model.fuse("latch", third, Source::touch, 10.0, id).ok());
+  CHECK(model.find_record("latch")->measurements == 4);
+  CHECK(to_string(FuseStatus::rejected_duplicate) == "rejected_duplicate");
+  CHECK(to_string(FuseStatus::rejected_inconsistent) == "rejected_inconsistent");
+  SECTION("planes and frames too") {
+    PlaneFeature face;
+    face.normal = Vector3(1, 0.02, 0).normalized();
+    face.offset = 0.9;
+    face.covariance = Eigen::Vector3d(4e-4, 4e-4, 1e-4).asDiagonal();
+    REQUIRE(model.add("face", face, Source::vision, 0.0).ok());
+    CHECK(model.fuse("face", face, Source::touch, 3.0).status == FuseStatus::rejected_duplicate);
+    FrameFeature frame;
+    frame.T_world_frame.linear() = so3_exp(Vector3(0.1, -0.2, 0.3));
+    frame.covariance = Eigen::Matrix<double, 6, 6>::Identity() * 1e-4;
+    REQUIRE(model.add("frame", frame, Source::vision, 0.0).ok());
+    CHECK(model.fuse("frame", *model.find<FrameFeature>("frame"), Source::touch, 3.0).status ==
+          FuseStatus::rejected_duplicate);
+  }
 }

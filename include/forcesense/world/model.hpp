@@ -39,14 +39,31 @@
 /// `incompatible`). Chart Jacobians are central differences over fixed-size matrices (no
 /// allocation).
 ///
-/// Set-up (constructing the model, `add`) may allocate and returns `Status`. `fuse` and
-/// `replace` on an existing feature are per-cycle: noexcept, no allocation, result code.
+/// Gate and independence: the measurement update above assumes that the measurement is
+/// consistent with the estimate and independent of everything fused before. `fuse` therefore
+/// (1) refuses an innovation whose NIS `zᵀ (Σ_est + R)⁻¹ z` exceeds the χ² quantile of the
+/// feature's dimension at `WorldModel::gate_probability()` (default 0.997, the 3-sigma rate: a
+/// right measurement is refused 3 times in 1000) as `rejected_inconsistent`, unless the caller
+/// sets `FuseOptions::force`; and (2) refuses as `rejected_duplicate` a measurement that was
+/// already fused: one with the id (`FuseOptions::id`), or without an id the source and time stamp,
+/// of one of the last `FeatureRecord::history_length` measurements of that feature (the prior
+/// from `add` included), one bit-identical to such a measurement, or one equal to the current
+/// estimate itself (value and covariance). Fusing evidence twice, or a prior into itself, would
+/// shrink the covariance without any new information. Measurements must be independent of each
+/// other and of the prior: the model cannot detect a measurement derived from an earlier one
+/// (e.g. the same touches refitted), so do not fuse those.
+///
+/// Set-up (constructing the model, `add`, `set_gate_probability`) may allocate and returns
+/// `Status`. `fuse` and `replace` on an existing feature are per-cycle: noexcept, no allocation,
+/// result code.
 #pragma once
 
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -61,6 +78,7 @@
 #include <forcesense/core/status.hpp>
 #include <forcesense/world/fitting.hpp>
 #include <forcesense/world/frames.hpp>
+#include <forcesense/world/statistics.hpp>
 
 namespace forcesense {
 
@@ -491,14 +509,52 @@ class FeatureName {
   std::uint8_t size_ = 0;
 };
 
+/// \brief The provenance of one fused measurement, kept to refuse fusing it twice.
+struct MeasurementTag {
+  Source source = Source::operator_input;  ///< where it came from
+  double time = 0.0;                       ///< its time stamp [s]
+  std::uint64_t id = 0;                    ///< its id (`FuseOptions::id`), 0 when none
+  std::uint64_t fingerprint = 0;           ///< hash of its value and covariance as given
+};
+
 /// \brief A named feature with its provenance.
 struct FeatureRecord {
+  /// Number of recent measurements remembered per feature for duplicate detection.
+  static constexpr std::size_t history_length = 16;
+
   FeatureName name;                        ///< unique within the model
   Feature feature;                         ///< value and covariance
   Source source = Source::operator_input;  ///< source of the most recent measurement
   std::uint8_t sources = 0;                ///< bitwise OR of every `Source` that contributed
   double time = 0.0;                       ///< time stamp of the most recent measurement [s]
   int measurements = 0;                    ///< measurements fused so far (1 after `add`)
+  /// Tags of the last `history_length` measurements (ring buffer; `history_size` valid).
+  std::array<MeasurementTag, history_length> history{};
+  std::size_t history_size = 0;  ///< number of valid entries in `history`
+  std::size_t history_next = 0;  ///< where the next tag is written
+
+  /// \brief Remembers a fused measurement.
+  /// \param[in] tag its provenance
+  void remember(const MeasurementTag& tag) noexcept {
+    history[history_next] = tag;
+    history_next = (history_next + 1) % history_length;
+    history_size = history_size < history_length ? history_size + 1 : history_length;
+  }
+
+  /// \brief True when `tag` names a measurement remembered: the same non-zero id, or (without
+  /// an id) the same source and time stamp, or the same fingerprint.
+  /// \param[in] tag the candidate's provenance
+  [[nodiscard]] bool seen(const MeasurementTag& tag) const noexcept {
+    for (std::size_t i = 0; i < history_size; ++i) {
+      const MeasurementTag& h = history[i];
+      const bool same_id = tag.id != 0 && h.id == tag.id;
+      const bool same_stamp = tag.id == 0 && h.source == tag.source && h.time == tag.time;
+      if (same_id || same_stamp || h.fingerprint == tag.fingerprint) {
+        return true;
+      }
+    }
+    return false;
+  }
 
   /// \brief True when a measurement from `s` has contributed.
   [[nodiscard]] bool has_source(Source s) const noexcept {
@@ -519,6 +575,12 @@ enum class FuseStatus : std::uint8_t {
   invalid_value,   ///< NaN/Inf, zero direction, radius ≤ 0, or a non-rotation
   bad_covariance,  ///< a covariance (or the fused information) is not positive definite
   incompatible,    ///< directions more than 60 degrees apart, or curves of different order
+  /// NIS above the χ² gate: the measurement contradicts the estimate (an outlier, a wrong
+  /// association, or an optimistic covariance); not fused unless `FuseOptions::force`
+  rejected_inconsistent,
+  /// the same measurement (id, source and time stamp, identical values) was fused already, or it
+  /// is the estimate itself; fusing it again would count the same evidence twice
+  rejected_duplicate,
 };
 
 /// \brief Short name of a fuse status, for messages and logs.
@@ -536,17 +598,34 @@ constexpr std::string_view to_string(FuseStatus s) noexcept {
       return "bad_covariance";
     case FuseStatus::incompatible:
       return "incompatible";
+    case FuseStatus::rejected_inconsistent:
+      return "rejected_inconsistent";
+    case FuseStatus::rejected_duplicate:
+      return "rejected_duplicate";
   }
   return "unknown";
 }
+
+/// \brief Options of one `WorldModel::fuse`.
+struct FuseOptions {
+  /// Fuse even when the NIS exceeds the gate (the caller insists the measurement is right and
+  /// the covariances are honest); the result is `fused` with the NIS reported. Duplicates are
+  /// still refused.
+  bool force = false;
+  /// Identifies the measurement (e.g. a touch's sequence number); 0 = none. With an id the
+  /// duplicate check compares ids instead of source and time stamp.
+  std::uint64_t id = 0;
+};
 
 /// \brief What `fuse` did: a status and the innovation's squared Mahalanobis distance.
 struct FuseResult {
   FuseStatus status =
       FuseStatus::not_found;  ///< `fused` on success; the feature is unchanged otherwise
   /// `zᵀ (Σ_est + R)⁻¹ z`, χ²-distributed with `dof` degrees of freedom when both inputs are
-  /// right; compare with a χ² quantile to reject outliers. 0 unless fused.
+  /// right; set when fused or `rejected_inconsistent`, 0 otherwise.
   double nis = 0.0;
+  /// The χ² quantile `nis` was compared with (infinity when the gate is off); 0 when not reached.
+  double gate = 0.0;
 
   /// \brief True when fused.
   [[nodiscard]] bool ok() const noexcept { return status == FuseStatus::fused; }
@@ -608,6 +687,69 @@ bool covariance_ok(const F& f) noexcept {
     return false;
   }
   return Eigen::LLT<C>(f.covariance).info() == Eigen::Success;
+}
+
+// FNV-1a hash of the value and covariance exactly as given (bit patterns of the doubles).
+template <class F>
+std::uint64_t fingerprint(const F& f) noexcept {
+  std::uint64_t h = 14695981039346656037ULL;
+  auto mix = [&h](double v) {
+    const auto bits = std::bit_cast<std::uint64_t>(v);
+    for (int i = 0; i < 8; ++i) {
+      h ^= (bits >> (8 * i)) & 0xffU;
+      h *= 1099511628211ULL;
+    }
+  };
+  auto mix_all = [&mix](const auto& m) {
+    for (Eigen::Index i = 0; i < m.size(); ++i) {
+      mix(m.data()[i]);
+    }
+  };
+  mix(static_cast<double>(F::kind));
+  if constexpr (std::is_same_v<F, PointFeature>) {
+    mix_all(f.position);
+  } else if constexpr (std::is_same_v<F, PlaneFeature>) {
+    mix_all(f.normal);
+    mix(f.offset);
+  } else if constexpr (std::is_same_v<F, LineFeature>) {
+    mix_all(f.point);
+    mix_all(f.direction);
+  } else if constexpr (std::is_same_v<F, CircleFeature>) {
+    mix_all(f.centre);
+    mix(f.radius);
+    mix_all(f.axis);
+  } else if constexpr (std::is_same_v<F, FrameFeature>) {
+    mix_all(f.T_world_frame.matrix());
+  } else {
+    mix_all(f.coefficients);
+    mix(f.x_offset);
+    mix(f.x_scale);
+  }
+  mix_all(f.covariance);
+  return h;
+}
+
+// True when m is the estimate e itself (to rounding): the same value and covariance.
+template <class F>
+bool same_as_estimate(const F& e, const F& m) noexcept {
+  if constexpr (std::is_same_v<F, CurveFeature>) {
+    if (!e.compatible(m)) {
+      return false;
+    }
+    const double scale = 1.0 + e.coefficients.norm();
+    if ((m.coefficients - e.coefficients).norm() > 1e-12 * scale) {
+      return false;
+    }
+  } else {
+    F n = m;
+    if (!n.normalise() || !e.compatible(n)) {
+      return false;
+    }
+    if (e.local(n).norm() > 1e-12) {
+      return false;
+    }
+  }
+  return (m.covariance - e.covariance).norm() <= 1e-9 * e.covariance.norm();
 }
 
 // Fuses measurement m (value and covariance in its own chart) into estimate e.
@@ -675,6 +817,40 @@ class WorldModel {
   /// \param[in] capacity largest number of features (default 64)
   explicit WorldModel(std::size_t capacity = 64) : capacity_(capacity) {
     records_.reserve(capacity);
+    set_thresholds(default_gate_probability);
+  }
+
+  /// Default probability of the consistency gate: a right measurement passes with 0.997 (the
+  /// 3-sigma rate, as the rest of the library's consistency checks); one 10 sigma off in one
+  /// component (NIS 100) is refused for every dimension up to 10 (χ²(0.997, 10) = 26.6).
+  static constexpr double default_gate_probability = 0.997;
+
+  /// \brief Sets the probability of the consistency gate: `fuse` refuses an innovation whose NIS
+  /// exceeds the χ² quantile of the feature's dimension at this probability. Set-up code.
+  /// \param[in] probability 0 < p < 1, or exactly 1 to turn the gate off
+  /// \return ok, or `invalid_argument` naming the value
+  Status set_gate_probability(double probability) {
+    if (!(probability > 0.0 && probability <= 1.0)) {
+      return make_error(Errc::invalid_argument,
+                        "WorldModel::set_gate_probability: " + detail::world_number(probability) +
+                            " is not in (0, 1]; 1 turns the gate off");
+    }
+    set_thresholds(probability);
+    return {};
+  }
+
+  /// \brief The gate's probability (1 when off).
+  [[nodiscard]] double gate_probability() const noexcept { return gate_probability_; }
+
+  /// \brief The gate's threshold on the NIS for a feature of `dof` chart dimensions.
+  /// \param[in] dof chart dimension, 1 to `CurveFeature::max_coefficients`
+  /// \return the χ² quantile, infinity when the gate is off, NaN for another `dof`
+  /// \note Real-time: noexcept, no allocation.
+  [[nodiscard]] double gate_threshold(int dof) const noexcept {
+    if (dof < 1 || dof > CurveFeature::max_coefficients) {
+      return std::numeric_limits<double>::quiet_NaN();
+    }
+    return gate_thresholds_[static_cast<std::size_t>(dof)];
   }
 
   /// \brief Adds a new feature as its first measurement (e.g. a vision prior). Set-up code.
@@ -719,6 +895,7 @@ class WorldModel {
     }
     const auto s = static_cast<std::uint8_t>(source);
     records_.push_back(FeatureRecord{*n, Feature{f}, source, s, time, 1});
+    records_.back().remember(MeasurementTag{source, time, 0, detail::fingerprint(feature)});
     return {};
   }
 
@@ -728,13 +905,33 @@ class WorldModel {
   /// \param[in] measurement value and covariance in its own chart
   /// \param[in] source      where the measurement came from
   /// \param[in] time        its time stamp [s]
-  /// \return `fused` and the innovation's NIS, or a failure status with the feature unchanged
+  /// \return `fused` and the innovation's NIS, or a failure status with the feature unchanged;
+  ///   `rejected_inconsistent` (NIS above the gate) and `rejected_duplicate` (fused already, or the
+  ///   estimate itself) as described in the file comment
   /// \note Real-time: noexcept, no allocation.
   template <class F>
   FuseResult fuse(std::string_view name,
                   const F& measurement,
                   Source source,
                   double time) noexcept {
+    return fuse(name, measurement, source, time, FuseOptions{});
+  }
+
+  /// \brief As the other `fuse`, with an id for the duplicate check and the choice to fuse a
+  /// measurement that fails the gate.
+  /// \param[in] name        name of an existing feature of the same kind
+  /// \param[in] measurement value and covariance in its own chart, independent of what was fused
+  /// \param[in] source      where the measurement came from
+  /// \param[in] time        its time stamp [s]
+  /// \param[in] options     `force` to fuse despite the gate, `id` to identify the measurement
+  /// \return as the other `fuse`; with `force`, `fused` despite an NIS above `gate`
+  /// \note Real-time: noexcept, no allocation.
+  template <class F>
+  FuseResult fuse(std::string_view name,
+                  const F& measurement,
+                  Source source,
+                  double time,
+                  const FuseOptions& options) noexcept {
     FuseResult r;
     FeatureRecord* rec = find_mutable(name);
     if (rec == nullptr) {
@@ -753,16 +950,29 @@ class WorldModel {
     F candidate = *est;
     double nis = 0.0;
     r.status = detail::fuse_feature(candidate, measurement, nis);
-    if (r.status == FuseStatus::fused) {
-      *est = candidate;
-      r.nis = nis;
-      stamp(*rec, source, time);
+    if (r.status != FuseStatus::fused) {
+      return r;
     }
+    const MeasurementTag tag{source, time, options.id, detail::fingerprint(measurement)};
+    if (rec->seen(tag) || detail::same_as_estimate(*est, measurement)) {
+      r.status = FuseStatus::rejected_duplicate;
+      return r;
+    }
+    r.nis = nis;
+    r.gate = gate_threshold(static_cast<int>(est->covariance.rows()));
+    if (!(nis <= r.gate) && !options.force) {
+      r.status = FuseStatus::rejected_inconsistent;
+      return r;
+    }
+    *est = candidate;
+    stamp(*rec, source, time);
+    rec->remember(tag);
     return r;
   }
 
   /// \brief Overwrites an existing feature with a new value (e.g. an operator's correction),
-  /// discarding what was fused before; its provenance is kept and this source added.
+  /// discarding what was fused before; its provenance is kept and this source added. The
+  /// duplicate history restarts with this value (earlier measurements no longer count in it).
   /// \param[in] name    name of an existing feature of the same kind
   /// \param[in] feature new value and covariance
   /// \param[in] source  where it came from
@@ -793,6 +1003,9 @@ class WorldModel {
     }
     *est = f;
     stamp(*rec, source, time);
+    rec->history_size = 0;
+    rec->history_next = 0;
+    rec->remember(MeasurementTag{source, time, 0, detail::fingerprint(feature)});
     r.status = FuseStatus::fused;
     return r;
   }
@@ -894,8 +1107,20 @@ class WorldModel {
     ++rec.measurements;
   }
 
+  void set_thresholds(double probability) noexcept {
+    gate_probability_ = probability;
+    gate_thresholds_[0] = 0.0;
+    for (std::size_t k = 1; k < gate_thresholds_.size(); ++k) {
+      gate_thresholds_[k] = probability < 1.0
+                                ? chi_square_quantile(probability, static_cast<int>(k))
+                                : std::numeric_limits<double>::infinity();
+    }
+  }
+
   std::size_t capacity_;
   std::vector<FeatureRecord> records_;
+  double gate_probability_ = default_gate_probability;
+  std::array<double, CurveFeature::max_coefficients + 1> gate_thresholds_{};
 };
 
 /// \brief A plane fit (`fit_plane`) as a `PlaneFeature`.
