@@ -299,9 +299,21 @@ TEST_CASE("curve_feature keeps a polynomial fit's values and standard errors in 
     REQUIRE(model.add("profile", *same, Source::vision, 0.0).ok());
     CHECK(model.fuse("profile", *rescaled, Source::touch, 1.0).status ==
           forcesense::FuseStatus::incompatible);
+    // The same fit again is the same evidence: refused.
     auto again = forcesense::curve_feature(*fit, same->x_offset, same->x_scale);
     REQUIRE(again.has_value());
-    CHECK(model.fuse("profile", *again, Source::touch, 1.0).ok());
+    CHECK(model.fuse("profile", *again, Source::touch, 1.0).status ==
+          forcesense::FuseStatus::rejected_duplicate);
+    // A fit to new samples of the same curve, in the prior's scaling, fuses.
+    std::vector<double> y2;
+    for (const double xi : x) {
+      y2.push_back(0.1 - 0.3 * xi + 0.5 * xi * xi + g(rng));
+    }
+    auto fit2 = forcesense::fit_polynomial(x, y2, 2);
+    REQUIRE(fit2.has_value());
+    auto independent = forcesense::curve_feature(*fit2, same->x_offset, same->x_scale);
+    REQUIRE(independent.has_value());
+    CHECK(model.fuse("profile", *independent, Source::touch, 2.0).ok());
   }
   SECTION("bad scalings are refused") {
     CHECK(forcesense::curve_feature(*fit, 0.0, 0.0).code() == forcesense::Errc::invalid_argument);
