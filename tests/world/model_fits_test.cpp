@@ -72,6 +72,14 @@ struct Coverage {
 
 }  // namespace
 
+// The consistency trials check the fusion itself, so they fuse past the gate (which refuses
+// ~0.3 % of right measurements); the gate has its own tests in model_test.cpp.
+static forcesense::FuseOptions forced() {
+  forcesense::FuseOptions o;
+  o.force = true;
+  return o;
+}
+
 TEST_CASE("a door face seen by the camera and touched four times fuses consistently",
           "[world][model][fits][plane]") {
   // Door face about 0.9 m ahead, yawed; 30 cloud points on a 0.3 m square (2 mm) and 4 touches
@@ -106,7 +114,7 @@ TEST_CASE("a door face seen by the camera and touched four times fuses consisten
     WorldModel model;
     REQUIRE(model.add("door_face", forcesense::plane_feature(*seen), Source::vision, 0.0).ok());
     const PlaneFeature touch = forcesense::plane_feature(*felt);
-    REQUIRE(model.fuse("door_face", touch, Source::touch, 1.0).ok());
+    REQUIRE(model.fuse("door_face", touch, Source::touch, 1.0, forced()).ok());
     const PlaneFeature& f = *model.find<PlaneFeature>("door_face");
     const double d_true = n_true.dot(centre);
     auto error = [&](const PlaneFeature& p) {
@@ -149,7 +157,8 @@ TEST_CASE("a door edge seen and touched fuses consistently as a line",
     REQUIRE(felt.has_value());
     WorldModel model;
     REQUIRE(model.add("door_edge", forcesense::line_feature(*seen), Source::vision, 0.0).ok());
-    REQUIRE(model.fuse("door_edge", forcesense::line_feature(*felt), Source::touch, 1.0).ok());
+    REQUIRE(model.fuse("door_edge", forcesense::line_feature(*felt), Source::touch, 1.0, forced())
+                .ok());
     const LineFeature& f = *model.find<LineFeature>("door_edge");
     const Vector3 q =
         p_true + u_true * (f.direction.dot(f.point - p_true) / f.direction.dot(u_true));
