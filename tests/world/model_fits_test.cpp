@@ -72,6 +72,14 @@ struct Coverage {
 
 }  // namespace
 
+// The consistency trials check the fusion itself, so they fuse past the gate (which refuses
+// ~0.3 % of right measurements); the gate has its own tests in model_test.cpp.
+static forcesense::FuseOptions forced() {
+  forcesense::FuseOptions o;
+  o.force = true;
+  return o;
+}
+
 TEST_CASE("a door face seen by the camera and touched four times fuses consistently",
           "[world][model][fits][plane]") {
   // Door face about 0.9 m ahead, yawed; 30 cloud points on a 0.3 m square (2 mm) and 4 touches
@@ -106,7 +114,7 @@ TEST_CASE("a door face seen by the camera and touched four times fuses consisten
     WorldModel model;
     REQUIRE(model.add("door_face", forcesense::plane_feature(*seen), Source::vision, 0.0).ok());
     const PlaneFeature touch = forcesense::plane_feature(*felt);
-    REQUIRE(model.fuse("door_face", touch, Source::touch, 1.0).ok());
+    REQUIRE(model.fuse("door_face", touch, Source::touch, 1.0, forced()).ok());
     const PlaneFeature& f = *model.find<PlaneFeature>("door_face");
     const double d_true = n_true.dot(centre);
     auto error = [&](const PlaneFeature& p) {
@@ -149,7 +157,8 @@ TEST_CASE("a door edge seen and touched fuses consistently as a line",
     REQUIRE(felt.has_value());
     WorldModel model;
     REQUIRE(model.add("door_edge", forcesense::line_feature(*seen), Source::vision, 0.0).ok());
-    REQUIRE(model.fuse("door_edge", forcesense::line_feature(*felt), Source::touch, 1.0).ok());
+    REQUIRE(model.fuse("door_edge", forcesense::line_feature(*felt), Source::touch, 1.0, forced())
+                .ok());
     const LineFeature& f = *model.find<LineFeature>("door_edge");
     const Vector3 q =
         p_true + u_true * (f.direction.dot(f.point - p_true) / f.direction.dot(u_true));
@@ -299,9 +308,21 @@ TEST_CASE("curve_feature keeps a polynomial fit's values and standard errors in 
     REQUIRE(model.add("profile", *same, Source::vision, 0.0).ok());
     CHECK(model.fuse("profile", *rescaled, Source::touch, 1.0).status ==
           forcesense::FuseStatus::incompatible);
+    // The same fit again is the same evidence: refused.
     auto again = forcesense::curve_feature(*fit, same->x_offset, same->x_scale);
     REQUIRE(again.has_value());
-    CHECK(model.fuse("profile", *again, Source::touch, 1.0).ok());
+    CHECK(model.fuse("profile", *again, Source::touch, 1.0).status ==
+          forcesense::FuseStatus::rejected_duplicate);
+    // A fit to new samples of the same curve, in the prior's scaling, fuses.
+    std::vector<double> y2;
+    for (const double xi : x) {
+      y2.push_back(0.1 - 0.3 * xi + 0.5 * xi * xi + g(rng));
+    }
+    auto fit2 = forcesense::fit_polynomial(x, y2, 2);
+    REQUIRE(fit2.has_value());
+    auto independent = forcesense::curve_feature(*fit2, same->x_offset, same->x_scale);
+    REQUIRE(independent.has_value());
+    CHECK(model.fuse("profile", *independent, Source::touch, 2.0).ok());
   }
   SECTION("bad scalings are refused") {
     CHECK(forcesense::curve_feature(*fit, 0.0, 0.0).code() == forcesense::Errc::invalid_argument);
