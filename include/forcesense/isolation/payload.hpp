@@ -19,6 +19,13 @@
 /// least squares), and the solve is repeated with those weights. The reported covariance is
 /// `(A^T W A)^-1` of the final weights; the CoG's follows by the delta method.
 ///
+/// Measured (tests/isolation/payload_montecarlo_test.cpp, 1000 trials, fixed seed, proposed
+/// poses): Schunk LWA3 + ATI Gamma SI-130-10, 1.0 kg, 6 poses, noise 0.05 N / 0.002 N·m per
+/// averaged sample, bias estimated: mass within 0.5 % in 98.0 % of trials, CoG within 1 mm in
+/// 99.1 %; RRC K1207i joint torques, 5 kg, 10 poses, 0.2 N·m per joint: mass within 1 % and CoG
+/// within 5 mm in 100 %. Reported sigmas: |error| < 2 sigma in 91.7-94.6 % (wrist, all 10
+/// parameters) and 95.1-96.1 % (joints) of trials.
+///
 /// \code
 ///   const auto poses = forcesense::propose_poses(wrist, arm, candidates, 6);   // setup
 ///   // ... move to each pose, average a still window into samples[k], update states[k] ...
