@@ -153,6 +153,11 @@ TEST_CASE("a wrong mounting rotation is found with its angle and axis", "[isolat
     CHECK(r->rotated);
     CHECK_THAT(fs::units::to_deg(r->rotation_angle), WithinAbs(180.0, 1.0));
     CHECK(has(r->finding, "other than z are flipped"));
+    CHECK(r->torque_follows_force_frame);
+    for (std::size_t i = 0; i < 3; ++i) {
+      CHECK(r->torque_axis_sign[i] == (r->torque_axis_excited[i] ? 1 : 0));
+    }
+    CHECK_FALSE(has(r->finding, "torque axis x is flipped"));
   }
   SECTION("a 1 degree error is below the tolerance") {
     const fs::Matrix3 R =

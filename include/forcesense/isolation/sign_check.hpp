@@ -321,7 +321,10 @@ template <class S, class State>
     };
     const AxisFit plain = fit_axes(Nm);
     const AxisFit turned = fit_axes(NmQ);
-    const bool use_turned = turned.rss < plain.rss;
+    // With a diagonal Q the per-axis gains of both references fit equally well (a gain's sign
+    // absorbs the axis' sign): a proper rotation turns the torques too, a flipped force axis is a
+    // driver's sign error that leaves them as modelled.
+    const bool use_turned = diagonal ? out.Q.determinant() > 0.0 : turned.rss < plain.rss;
     const AxisFit& tf = use_turned ? turned : plain;
     out.torque_follows_force_frame = use_turned;
     out.torque_axis_sign = tf.sign;
