@@ -7,6 +7,7 @@
 
 #include <forcesense/chain.hpp>
 #include <forcesense/core.hpp>
+#include <forcesense/isolation.hpp>
 #include <forcesense/robots.hpp>
 #include <forcesense/sensors.hpp>
 #include <forcesense/signal.hpp>

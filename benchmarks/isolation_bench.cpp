@@ -1,0 +1,137 @@
+// Isolation of one cycle per sensor policy (isolation/external.hpp): the RRC K1207i's joint
+// torque sensors, an ATI Gamma on the Schunk LWA3's wrist and a 100-taxel skin on the K1207i.
+//
+// Names: BM_Isolate/<policy>/<robot> times isolate() alone on an already updated ChainState
+// (check of the sample, internal model, subtraction, finiteness); BM_IsolateCycle/<policy>/<robot>
+// adds the ChainState::update of the cycle's joint vector. Every iteration takes the next of 64
+// precomputed random configurations (joint limits) and samples; the result goes through
+// benchmark::DoNotOptimize; nothing allocates inside the timing loop.
+//
+// Run: forcesense_bench_isolation_bench --benchmark_repetitions=5
+//      --benchmark_report_aggregates_only=true
+#include <cstddef>
+#include <random>
+#include <vector>
+
+#include <forcesense/isolation/bias.hpp>
+#include <forcesense/isolation/external.hpp>
+
+#include <benchmark/benchmark.h>
+
+#include "../tests/support/chain_samples.hpp"
+#include "../tests/support/isolation_fixtures.hpp"
+
+namespace {
+
+namespace fs = forcesense;
+namespace ft = forcesense::test;
+
+constexpr std::size_t kStates = 64;
+
+template <class Sensor, class ChainT>
+struct Workload {
+  Workload(const Sensor& s, const ChainT& chain) : sensor(s) {
+    std::mt19937 rng(20261215);
+    for (std::size_t k = 0; k < kStates; ++k) {
+      fs::ChainState<ChainT> st(chain);
+      const auto q = ft::random_joint_positions<ChainT>(rng);
+      (void)st.update(q);
+      typename Sensor::Sample smp;
+      smp.value = sensor.internal(st, payload) + Sensor::Measurement::Constant(0.1);
+      smp.stamp = 0.001 * static_cast<double>(k);
+      qs.push_back(q);
+      states.push_back(st);
+      samples.push_back(smp);
+    }
+  }
+
+  Sensor sensor;
+  fs::Payload payload{1.0, fs::Vector3(0.01, 0.0, 0.05)};
+  typename Sensor::Measurement bias = Sensor::Measurement::Constant(0.1);
+  std::vector<typename ChainT::JointVector> qs;
+  std::vector<fs::ChainState<ChainT>> states;
+  std::vector<typename Sensor::Sample> samples;
+};
+
+template <class Sensor, class ChainT>
+void isolate_only(benchmark::State& bs, const Workload<Sensor, ChainT>& w) {
+  std::size_t k = 0;
+  for (auto _ : bs) {
+    auto r = fs::isolate(w.sensor, w.states[k], w.samples[k], w.payload, w.bias);
+    benchmark::DoNotOptimize(r);
+    k = (k + 1) % kStates;
+  }
+}
+
+template <class Sensor, class ChainT>
+void isolate_cycle(benchmark::State& bs, const Workload<Sensor, ChainT>& w, const ChainT& chain) {
+  fs::ChainState<ChainT> st(chain);
+  std::size_t k = 0;
+  for (auto _ : bs) {
+    const bool ok = st.update(w.qs[k]);
+    benchmark::DoNotOptimize(ok);
+    auto r = fs::isolate(w.sensor, st, w.samples[k], w.payload, w.bias);
+    benchmark::DoNotOptimize(r);
+    k = (k + 1) % kStates;
+  }
+}
+
+const ft::K1207i& k1207i() {
+  static const ft::K1207i arm;
+  return arm;
+}
+
+const ft::Lwa3& lwa3() {
+  static const ft::Lwa3 arm = ft::lwa3_arm();
+  return arm;
+}
+
+const auto& joints_workload() {
+  static const Workload<ft::K1207iJoints, ft::K1207i> w(ft::k1207i_joints(), k1207i());
+  return w;
+}
+
+const auto& wrist_workload() {
+  static const Workload<ft::Lwa3Wrist, ft::Lwa3> w(ft::lwa3_wrist(), lwa3());
+  return w;
+}
+
+const auto& skin_workload() {
+  static const Workload<ft::K1207iSkin, ft::K1207i> w(ft::k1207i_skin(), k1207i());
+  return w;
+}
+
+void BM_Isolate_JointTorque_K1207i(benchmark::State& s) {
+  isolate_only(s, joints_workload());
+}
+
+void BM_Isolate_SixAxis_Lwa3(benchmark::State& s) {
+  isolate_only(s, wrist_workload());
+}
+
+void BM_Isolate_Skin100_K1207i(benchmark::State& s) {
+  isolate_only(s, skin_workload());
+}
+
+void BM_IsolateCycle_JointTorque_K1207i(benchmark::State& s) {
+  isolate_cycle(s, joints_workload(), k1207i());
+}
+
+void BM_IsolateCycle_SixAxis_Lwa3(benchmark::State& s) {
+  isolate_cycle(s, wrist_workload(), lwa3());
+}
+
+void BM_IsolateCycle_Skin100_K1207i(benchmark::State& s) {
+  isolate_cycle(s, skin_workload(), k1207i());
+}
+
+}  // namespace
+
+BENCHMARK(BM_Isolate_JointTorque_K1207i)->Name("BM_Isolate/JointTorque/K1207i");
+BENCHMARK(BM_Isolate_SixAxis_Lwa3)->Name("BM_Isolate/SixAxis/Lwa3");
+BENCHMARK(BM_Isolate_Skin100_K1207i)->Name("BM_Isolate/Skin100/K1207i");
+BENCHMARK(BM_IsolateCycle_JointTorque_K1207i)->Name("BM_IsolateCycle/JointTorque/K1207i");
+BENCHMARK(BM_IsolateCycle_SixAxis_Lwa3)->Name("BM_IsolateCycle/SixAxis/Lwa3");
+BENCHMARK(BM_IsolateCycle_Skin100_K1207i)->Name("BM_IsolateCycle/Skin100/K1207i");
+
+BENCHMARK_MAIN();

@@ -1,0 +1,95 @@
+// Real-time rules for isolation: isolate() for the wrist sensor, the joint torque sensors and the
+// skin (with a plain and a blended bias), the tare accumulator, the bias' blend, age and tilt,
+// and the drift monitor allocate nothing per cycle (counted global allocator and Eigen's malloc
+// guard), the fail-safe paths included.
+#include <cmath>
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#include <forcesense/isolation/bias.hpp>
+#include <forcesense/isolation/external.hpp>
+
+#include "support/alloc_counter.hpp"
+#include "support/catch.hpp"
+#include "support/isolation_fixtures.hpp"
+
+namespace fs = forcesense;
+namespace ft = forcesense::test;
+
+TEST_CASE("isolation allocates nothing per cycle", "[realtime][isolation]") {
+  // Setup (may allocate).
+  const auto wrist = ft::lwa3_wrist();
+  const auto joints = ft::k1207i_joints();
+  const auto skin = ft::k1207i_skin();
+  ft::Lwa3State ws(ft::lwa3_arm());
+  ft::K1207iState js;
+  const fs::Payload payload{0.5, fs::Vector3(0.0, 0.0, 0.02)};
+  fs::TareAccumulator<ft::Lwa3Wrist> acc(64);
+  fs::BiasState<fs::Vector6> tared;
+  tared.bias = fs::Vector6::Constant(0.1);
+  tared.noise = fs::Vector6::Constant(0.01);
+  tared.gravity_reference = fs::Vector3(0.0, 0.0, -1.0);
+  tared.stamp = 0.0;
+  tared.samples = 64;
+  fs::Bias<fs::Vector6> bias(0.05);
+  auto monitor = fs::DriftMonitor<fs::Vector6>::make(fs::Vector6::Constant(0.5), 50);
+  REQUIRE(monitor.has_value());
+  const ft::K1207i::JointVector joint_bias = ft::K1207i::JointVector::Constant(0.2);
+  const ft::K1207iSkin::Measurement skin_bias = ft::K1207iSkin::Measurement::Zero();
+  ft::Lwa3Wrist::Sample wsmp;
+  ft::K1207iJoints::Sample jsmp;
+  ft::K1207iSkin::Sample ssmp;
+  double sink = 0.0;
+  unsigned bad = 0;
+  unsigned good = 0;
+  constexpr int cycles = 1000;
+
+  Eigen::internal::set_is_malloc_allowed(false);
+  const ft::AllocationCounter counter;
+  for (int k = 0; k < cycles; ++k) {
+    const double t = 0.001 * static_cast<double>(k);
+    ft::Lwa3::JointVector q = ft::Lwa3::JointVector::Constant(std::sin(t));
+    ft::K1207i::JointVector qk = ft::K1207i::JointVector::Constant(std::cos(t));
+    if (k % 100 == 99) {
+      q(1) = std::nan("");  // the fail-safe paths run too
+      qk(4) = std::nan("");
+    }
+    (void)ws.update(q);
+    (void)js.update(qk);
+    wsmp.value = wrist.internal(ws, payload) + fs::Vector6::Constant(0.1);
+    wsmp.stamp = t;
+    wsmp.sequence = static_cast<std::uint32_t>(k);
+    wsmp.status = fs::netft_status_flags(k % 50 == 0 ? 0x00020000U : 0U);
+    if (k == 10 || k == 500) {
+      (void)bias.set(tared, t);  // a re-tare blends in
+    }
+    const auto we = fs::isolate(wrist, ws, wsmp, payload, bias);
+    const auto we_plain = fs::isolate(wrist, ws, wsmp, payload, tared.bias);
+    (void)acc.add(wrist, ws, wsmp, payload);
+    const auto report = monitor->update(we);
+    sink += report.tare_needed ? 1.0 : 0.0;
+    sink += bias.tilt(wrist, ws) + bias.age(t) + fs::gravity_direction(wrist, ws).x();
+
+    jsmp.value = joints.internal(js, payload) + joint_bias;
+    jsmp.stamp = t;
+    const auto je = fs::isolate(joints, js, jsmp, payload, joint_bias);
+
+    ssmp.value = skin.internal(js, payload);
+    ssmp.stamp = t;
+    const auto se = fs::isolate(skin, js, ssmp, payload, skin_bias);
+
+    for (const bool ok : {we.ok(), we_plain.ok(), je.ok(), se.ok()}) {
+      bad += ok ? 0U : 1U;
+      good += ok ? 1U : 0U;
+    }
+    sink += we_plain.value.sum() + je.value.sum() + se.value.sum();
+  }
+  const auto allocations = counter.count();
+  Eigen::internal::set_is_malloc_allowed(true);
+  CHECK(allocations == 0);
+  CHECK(bad > 0);             // the NaN, saturated and un-tared cycles faulted
+  CHECK(good > 3U * cycles);  // and the others did not
+  CHECK(acc.full());
+  CHECK(std::isnan(sink));  // the faults' NaN outputs propagated
+}
