@@ -1,13 +1,14 @@
 // Real-time rules for isolation: isolate() for the wrist sensor, the joint torque sensors and the
 // skin (with a plain and a blended bias), the tare accumulator, the bias' blend, age and tilt,
-// and the drift monitor allocate nothing per cycle (counted global allocator and Eigen's malloc
-// guard), the fail-safe paths included.
+// the drift monitor and the contact points allocate nothing per cycle (counted global allocator and
+// Eigen's malloc guard), the fail-safe paths included.
 #include <cmath>
 #include <cstdint>
 
 #include <Eigen/Core>
 
 #include <forcesense/isolation/bias.hpp>
+#include <forcesense/isolation/contact.hpp>
 #include <forcesense/isolation/external.hpp>
 
 #include "support/alloc_counter.hpp"
@@ -69,6 +70,12 @@ TEST_CASE("isolation allocates nothing per cycle", "[realtime][isolation]") {
     (void)acc.add(wrist, ws, wsmp, payload);
     const auto report = monitor->update(we);
     sink += report.tare_needed ? 1.0 : 0.0;
+    const fs::Wrench ew = wrist.to_wrench(we_plain.value);
+    const auto cp = fs::contact_point(ew, fs::SphereSurface{fs::Vector3(0, 0, 0.1), 0.01}, 0.5);
+    const auto cq = fs::contact_point(ew, fs::PlaneSurface{}, 0.5);
+    const auto cc = fs::contact_point(
+        ew, fs::CylinderSurface{fs::Vector3::Zero(), fs::Vector3::UnitZ(), 0.01}, 0.5);
+    sink += (cp.ok() ? 1.0 : 0.0) + cq.force + cc.force + fs::line_of_action(ew, 0.5).force;
     sink += bias.tilt(wrist, ws) + bias.age(t) + fs::gravity_direction(wrist, ws).x();
 
     jsmp.value = joints.internal(js, payload) + joint_bias;
