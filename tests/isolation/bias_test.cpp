@@ -192,7 +192,7 @@ TEST_CASE("an unsteady tare window is refused and bad samples are not averaged",
     bad.value(2) = 1e3;
     CHECK(acc.add(wrist, state, bad, fs::Payload{}).has(fs::HealthFlag::saturated));
     bad = s;
-    bad.status.set(fs::SampleFlag::stale);
+    bad.status.set(fs::HealthFlag::stale);
     CHECK(acc.add(wrist, state, bad, fs::Payload{}).has(fs::HealthFlag::stale));
     ft::Lwa3State invalid(ft::lwa3_arm());
     CHECK(acc.add(wrist, invalid, s, fs::Payload{}).has(fs::HealthFlag::invalid_state));

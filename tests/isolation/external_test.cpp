@@ -160,7 +160,7 @@ TEST_CASE("isolate faults with all NaN on a bad sample, state, bias or payload",
   }
   SECTION("stale and device faults set by the transport") {
     auto s = good;
-    s.status.set(fs::SampleFlag::stale);
+    s.status.set(fs::HealthFlag::stale);
     CHECK(fs::isolate(wrist, state, s, fs::Payload{}, zero).health.has(fs::HealthFlag::stale));
     s.status = fs::netft_status_flags(0x00040000U);
     const auto ext = fs::isolate(wrist, state, s, fs::Payload{}, zero);

@@ -47,31 +47,6 @@ struct [[nodiscard]] Isolated {
 
 namespace detail {
 
-/// The sample flags as health flags: `SampleFlag` and `HealthFlag` share their bit values for
-/// saturated, not_finite, device_fault, stale and monitor_latched; unknown bits stay set, and
-/// `HealthFlags` treats them as faults.
-constexpr HealthFlags sample_health(const SensorStatus& status) noexcept {
-  static_assert(static_cast<std::uint32_t>(SampleFlag::saturated) ==
-                        static_cast<std::uint32_t>(HealthFlag::saturated) &&
-                    static_cast<std::uint32_t>(SampleFlag::not_finite) ==
-                        static_cast<std::uint32_t>(HealthFlag::not_finite) &&
-                    static_cast<std::uint32_t>(SampleFlag::device_fault) ==
-                        static_cast<std::uint32_t>(HealthFlag::device_fault) &&
-                    static_cast<std::uint32_t>(SampleFlag::stale) ==
-                        static_cast<std::uint32_t>(HealthFlag::stale) &&
-                    static_cast<std::uint32_t>(SampleFlag::monitor_latched) ==
-                        static_cast<std::uint32_t>(HealthFlag::monitor_latched),
-                "SampleFlag and HealthFlag bit values must agree");
-  HealthFlags h;
-  h.bits = status.bits;
-  h.component = status.component;
-  // A status whose fault mask says bad but whose bits map to nothing we know still faults.
-  if (!status.ok() && h.ok()) {
-    h.set(HealthFlag::device_fault);
-  }
-  return h;
-}
-
 /// True when `payload` is finite and its mass >= 0.
 inline bool payload_valid(const Payload& payload) noexcept {
   return std::isfinite(payload.mass) && payload.mass >= 0.0 && payload.cog_tool.allFinite();
@@ -106,7 +81,7 @@ template <class S, class State>
     const Payload& payload,
     const typename S::Measurement& bias) noexcept {
   Isolated<typename S::Measurement> out;
-  out.health = detail::sample_health(sensor.check(sample));
+  out.health = sensor.check(sample);
   if (!state.valid()) {
     out.health.set(HealthFlag::invalid_state);
   }

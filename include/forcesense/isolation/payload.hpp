@@ -222,7 +222,7 @@ template <class S, class State>
     for (Eigen::Index k = 0; k < K; ++k) {
       const auto& sample = samples[static_cast<std::size_t>(k)];
       const auto& state = states[static_cast<std::size_t>(k)];
-      const SensorStatus st = sensor.check(sample);
+      const HealthFlags st = sensor.check(sample);
       if (!st.ok()) {
         return make_error(Errc::not_finite, "identify_payload: sample " + std::to_string(k) +
                                                 " fails the sensor check (status bits " +

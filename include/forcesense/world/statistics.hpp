@@ -20,6 +20,8 @@
 #include <limits>
 #include <numbers>
 
+#include <forcesense/config.hpp>
+
 namespace forcesense {
 
 namespace detail {
