@@ -133,12 +133,15 @@ TEMPLATE_TEST_CASE("every filter runs thousands of samples without allocating",
   std::size_t ok_count = 0;
   std::size_t fault_count = 0;
   double checksum = 0.0;
+  std::size_t nan_rule_broken = 0;
   std::size_t gaps = 0;
   std::size_t reorders = 0;
   const auto tally = [&](const forcesense::Filtered<T>& out) {
     ok_count += out.ok() ? 1 : 0;
     fault_count += out.status == forcesense::Health::fault ? 1 : 0;
-    checksum += first_component(out.value);
+    // The per-cycle rule: an ok output is finite, any other is NaN (and stays out of the sum).
+    nan_rule_broken += out.ok() == std::isnan(first_component(out.value)) ? 1 : 0;
+    checksum += out.ok() ? first_component(out.value) : 0.0;
   };
 
   const forcesense::test::AllocationCounter counter;
@@ -176,6 +179,7 @@ TEMPLATE_TEST_CASE("every filter runs thousands of samples without allocating",
   CHECK(ok_count > 1000);
   CHECK(fault_count > 100);
   CHECK(std::isfinite(checksum));
+  CHECK(nan_rule_broken == 0);
   CHECK(gaps > 100);
   CHECK(reorders > 10);
 }
