@@ -9,6 +9,7 @@
 #include <forcesense/core.hpp>
 #include <forcesense/isolation.hpp>
 #include <forcesense/robots.hpp>
+#include <forcesense/safety.hpp>
 #include <forcesense/sensors.hpp>
 #include <forcesense/signal.hpp>
 #include <forcesense/world.hpp>
