@@ -70,7 +70,8 @@ struct [[nodiscard]] Decision {
                        ///< detector repeats the last data point's verdict in between)
   bool payload_mismatch = false;  ///< a steady residual shaped like an unknown tool mass is seen
   double payload_error = std::numeric_limits<double>::quiet_NaN();  ///< that mass, measured
-                                                                    ///< minus modelled [kg]
+                                                                    ///< minus modelled, at the
+                                                                    ///< modelled CoG [kg]
 
   /// \brief True when the verdict is `ok`.
   [[nodiscard]] constexpr bool ok() const noexcept { return verdict == Verdict::ok; }
