@@ -187,7 +187,10 @@ TEST_CASE(
     "[sensors][calibration][joint]") {
   SyntheticRrc rrc(Catch::rngSeed());
   rrc.noise = 0.5;
-  const KnownLoadRun run = run_known_load(rrc, 5000);  // 100 s per reading at 50 Hz
+  // 200 s per reading at 50 Hz: joint 5 sees only ~3.5 counts of load, so its gain's 1-sigma
+  // uncertainty is ~0.33 % after 100 s, right at the trust limit (3 sigma <= 1 %); with twice the
+  // samples it is ~0.24 %, clear of the limit for any seed.
+  const KnownLoadRun run = run_known_load(rrc, 10000);
   for (const auto* group : {&run.odd, &run.even}) {
     REQUIRE(group->size() == 3);
     for (const auto& r : *group) {
