@@ -3,5 +3,5 @@
 /// spike and stale guards) and their result type.
 #pragma once
 
-#include <forcesense/signal/filters.hpp>
 #include <forcesense/signal/filtered.hpp>
+#include <forcesense/signal/filters.hpp>
