@@ -181,6 +181,19 @@ TEST_CASE("six-axis fits refuse load sets that do not excite every axis, stating
     REQUIRE_FALSE(fit.has_value());
     CHECK(fit.code() == fs::Errc::too_few_samples);
   }
+  SECTION("values near 1e150 are refused as an overflow, not as an axis that never varies") {
+    auto data = readings(sensor, hanging_loads(rng, 8), rng);
+    for (auto& r : data) {
+      r.counts *= 1e150;
+      r.load = r.load * 1e150;
+    }
+    for (const auto& result : {fs::fit_six_axis(data), fs::fit_six_axis_per_axis(data)}) {
+      REQUIRE_FALSE(result.has_value());
+      CHECK(result.code() == fs::Errc::out_of_range);
+      CHECK(result.error().message.find("overflow") != std::string::npos);
+      CHECK(result.error().message.find("never varies") == std::string::npos);
+    }
+  }
   SECTION("masses on the sensor's z axis, sensor upright: only fz varies") {
     std::vector<fs::Wrench> loads;
     for (const double m : {0.0, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0}) {

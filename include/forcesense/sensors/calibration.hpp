@@ -205,10 +205,20 @@ inline Status check_six_axis_samples(const std::vector<SixAxisLoadSample>& sampl
                                                  " needs >= " + std::to_string(needed) +
                                                  " loads; got " + std::to_string(samples.size()));
   }
+  // Products of two values enter the fit's sums of squares: beyond 1e100 they would overflow
+  // (or lose every digit to it) long before any real sensor's range.
+  constexpr double max_magnitude = 1e100;
   for (std::size_t k = 0; k < samples.size(); ++k) {
     if (!samples[k].counts.allFinite() || !samples[k].load.all_finite()) {
       return make_error(Errc::not_finite,
                         std::string(what) + ": reading " + std::to_string(k) + " holds NaN or Inf");
+    }
+    if (samples[k].counts.cwiseAbs().maxCoeff() > max_magnitude ||
+        samples[k].load.to_vector_fn().cwiseAbs().maxCoeff() > max_magnitude) {
+      return make_error(Errc::out_of_range,
+                        std::string(what) + ": reading " + std::to_string(k) +
+                            " holds a value beyond 1e100, which would overflow the fit's sums "
+                            "of squares; give counts and loads in their natural units (N, N m)");
     }
   }
   return {};
