@@ -172,7 +172,13 @@ std::string SocketAddress::to_string() const {
     sockaddr_in6 v6{};
     std::memcpy(&v6, &storage_, sizeof v6);
     inet_ntop(AF_INET6, &v6.sin6_addr, text.data(), static_cast<socklen_t>(text.size()));
-    return "[" + std::string(text.data()) + "]:" + std::to_string(port());
+    // Appended piece by piece: GCC 12 at -O3 reports a false -Wrestrict inside libstdc++ for
+    // `"literal" + std::string&&` (GCC bug 105329).
+    std::string out = "[";
+    out += text.data();
+    out += "]:";
+    out += std::to_string(port());
+    return out;
   }
   return "(no address)";
 }
