@@ -1,8 +1,10 @@
 /// \file
 /// \brief Module header: the safety layer's verdicts (`Verdict`, `Decision`), the two-level
-/// threshold monitor with per-step profiles, and the band-test collision detector.
+/// threshold monitor with per-step profiles, the band-test collision detector, and detectability
+/// (the largest force that might go undetected).
 #pragma once
 
 #include <forcesense/safety/collision.hpp>
+#include <forcesense/safety/sensitivity.hpp>
 #include <forcesense/safety/threshold.hpp>
 #include <forcesense/safety/verdict.hpp>
