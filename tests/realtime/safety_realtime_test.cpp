@@ -1,6 +1,7 @@
-// Real-time rules for the safety layer: the threshold monitor (update, select, acknowledge) and
-// the collision detector (both update overloads, averaging, debounce, payload mismatch, reset)
-// allocate nothing per cycle (counted global allocator and Eigen's malloc guard), the fail-safe
+// Real-time rules for the safety layer: the threshold monitor (update, select, acknowledge), the
+// collision detector (both update overloads, averaging, debounce, payload mismatch, reset) and
+// the sensitivity functions (along a direction, worst case, the limit check) allocate nothing
+// per cycle (counted global allocator and Eigen's malloc guard), the fail-safe
 // paths included.
 #include <cmath>
 #include <cstdint>
@@ -10,6 +11,7 @@
 #include <forcesense/isolation/bias.hpp>
 #include <forcesense/isolation/external.hpp>
 #include <forcesense/safety/collision.hpp>
+#include <forcesense/safety/sensitivity.hpp>
 #include <forcesense/safety/threshold.hpp>
 
 #include "support/alloc_counter.hpp"
@@ -109,4 +111,55 @@ TEST_CASE("the safety layer allocates nothing per cycle", "[realtime][safety]") 
   CHECK(faults > 0);  // the NaN and saturated cycles faulted
   CHECK(fired > 0);   // and the pushes were seen
   CHECK(std::isnan(sink));
+}
+
+TEST_CASE("the sensitivity functions allocate nothing per cycle", "[realtime][safety]") {
+  const auto wrist = ft::lwa3_wrist();
+  const auto joints = ft::k1207i_joints();
+  ft::Lwa3State ws(ft::lwa3_arm());
+  ft::K1207iState js;
+  const ft::K1207i::JointVector jt = ft::K1207i::JointVector::Constant(5.0);
+  const fs::Vector6 wt = fs::Vector6::Constant(2.0);
+  const auto* chest = fs::find_body_region("chest");
+  REQUIRE(chest != nullptr);
+  double sink = 0.0;
+  unsigned nan_results = 0;
+  unsigned detectable = 0;
+  constexpr int cycles = 500;
+
+  Eigen::internal::set_is_malloc_allowed(false);
+  const ft::AllocationCounter counter;
+  for (int k = 0; k < cycles; ++k) {
+    const double t = 0.01 * static_cast<double>(k);
+    ft::Lwa3::JointVector q = ft::Lwa3::JointVector::Constant(std::sin(t));
+    ft::K1207i::JointVector qk = ft::K1207i::JointVector::Constant(std::cos(t));
+    if (k % 100 == 99) {
+      q(2) = std::nan("");  // the fail-safe paths run too
+      qk(1) = std::nan("");
+    }
+    (void)ws.update(q);
+    (void)js.update(qk);
+    const fs::Vector3 u(std::cos(t), std::sin(t), 0.3);
+    const auto a =
+        fs::undetected_force_along(joints, js, ft::K1207i::flange, fs::Vector3::Zero(), jt, u);
+    const auto w = fs::worst_undetected_force(joints, js, 5, fs::Vector3(0.0, 0.0, 0.1), jt);
+    const auto ww = fs::worst_undetected_force(wrist, ws, ft::Lwa3::tool, fs::Vector3::Zero(), wt);
+    const auto wa =
+        fs::undetected_force_along(wrist, ws, ft::Lwa3::tool, fs::Vector3::Zero(), wt, u, 1.0);
+    const auto m = fs::worst_undetected_force<7>(
+        joints.contact_map(js, ft::K1207i::flange, fs::Vector3::Zero()), jt);
+    const auto c = fs::check_force_limit(w, *chest, k % 2 == 0);
+    for (const auto* r : {&a, &w, &ww, &wa, &m}) {
+      nan_results += std::isnan(r->force_n) ? 1U : 0U;
+      detectable += r->detectable ? 1U : 0U;
+      sink += r->detectable ? r->force_n : 0.0;
+    }
+    sink += c.within ? 1.0 : 0.0;
+  }
+  const auto allocations = counter.count();
+  Eigen::internal::set_is_malloc_allowed(true);
+  CHECK(allocations == 0);
+  CHECK(nan_results > 0);  // the NaN configurations were reported as not a number
+  CHECK(detectable > 0);
+  CHECK(std::isfinite(sink));
 }
