@@ -195,6 +195,24 @@ TEST_CASE("a map of rank below 3 over the monitored components is reported as no
     CHECK_FALSE(w.detectable);
     CHECK(w.force_n == inf);
   }
+  SECTION("a 100-taxel skin reads only the normal force at a taxel") {
+    const auto skin = ft::k1207i_skin();
+    ft::K1207iState s;
+    REQUIRE(s.update(ft::K1207i::JointVector::Constant(0.3)));
+    const auto& taxel = skin.taxel(0);
+    const ft::K1207iSkin::Measurement thr = ft::K1207iSkin::Measurement::Constant(1.5);
+    const auto w = fs::worst_undetected_force(skin, s, taxel.body, taxel.position, thr);
+    CHECK_FALSE(w.detectable);
+    CHECK(w.force_n == inf);
+    CHECK(std::string(w.reason).find("rank 1") != std::string::npos);
+    // Along the inward normal the taxel reads the full force: 2 x 1.5 N.
+    const fs::Vector3 n_base = s.T_base_body(taxel.body).linear() * taxel.normal;
+    CHECK_THAT(std::abs(w.direction.dot(n_base)), Catch::Matchers::WithinAbs(0.0, 1e-12));
+    const auto a = fs::undetected_force_along(skin, s, taxel.body, taxel.position, thr, -n_base);
+    CHECK(a.detectable);
+    CHECK(a.component == 0);
+    CHECK_THAT(a.force_n, Catch::Matchers::WithinRel(3.0, 1e-12));
+  }
   SECTION("a real chain: the Barrett hand's two-joint finger 3 never senses every direction") {
     using F3 = fs::Chain<fs::robots::BarrettBh8Finger<3>>;
     const fs::JointTorqueSensors<F3> joints;
