@@ -1,11 +1,13 @@
 /// \file
-/// \brief Module header: D-H rows, compile-time chains, chain state, kinematics and dynamics.
+/// \brief Module header: D-H rows, compile-time chains, chain state, kinematics, dynamics and
+/// differential IK.
 #pragma once
 
 #include <forcesense/chain/chain.hpp>
 #include <forcesense/chain/dh.hpp>
 #include <forcesense/chain/dh_rows.hpp>
 #include <forcesense/chain/dynamics.hpp>
+#include <forcesense/chain/ik.hpp>
 #include <forcesense/chain/kinematics.hpp>
 #include <forcesense/chain/payload.hpp>
 #include <forcesense/chain/state.hpp>
