@@ -6,6 +6,7 @@
 #pragma once
 
 #include <forcesense/chain.hpp>
+#include <forcesense/control.hpp>
 #include <forcesense/core.hpp>
 #include <forcesense/isolation.hpp>
 #include <forcesense/robots.hpp>
