@@ -290,6 +290,13 @@ class DifferentialIk {
       }
       const TaskV rhs = task - J * fixed_dq;
       const Eigen::JacobiSVD<TaskJ> svd(Jf, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      if (svd.info() != Eigen::Success) {
+        // Eigen leaves the factors unset for a non-finite matrix: never read them.
+        r.health.set(HealthFlag::not_finite);
+        r.dq.setZero();
+        r.dq_null.setZero();
+        return r;
+      }
       const auto& S = svd.singularValues();
       const auto& U = svd.matrixU();
       const auto& V = svd.matrixV();
