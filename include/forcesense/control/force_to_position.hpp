@@ -153,7 +153,7 @@ inline double gain_bound(double k, double margin, int delay) noexcept {
 }
 
 /// Rotation vector of a rotation matrix [rad].
-inline Vector3 rotation_vector(const Matrix3& R) noexcept {
+inline Vector3 control_rotation_vector(const Matrix3& R) noexcept {
   const Eigen::AngleAxisd aa(R);
   return aa.angle() * aa.axis();
 }
@@ -338,12 +338,12 @@ class HybridForceController {
     if (!have_last_) {
       angle_.setZero();
     } else {
-      angle_ += detail::rotation_vector(R * last_R_.transpose());
+      angle_ += detail::control_rotation_vector(R * last_R_.transpose());
     }
     last_R_ = R;
     have_last_ = true;
     const Vector3 p = m.T_task_tool.translation();
-    const Vector3 rot_error = detail::rotation_vector(reference_.linear() * R.transpose());
+    const Vector3 rot_error = detail::control_rotation_vector(reference_.linear() * R.transpose());
     Vector6 inc = Vector6::Zero();
     for (int i = 0; i < 6; ++i) {
       const auto ui = static_cast<std::size_t>(i);
