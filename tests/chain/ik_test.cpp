@@ -200,6 +200,9 @@ TEST_CASE("the null-space term leaves the primary task unchanged", "[chain][ik]"
   std::mt19937 rng(11);
   fs::IkOptions o;
   o.cycle_period = 100.0;
+  // Heavy damping: a projector built from the damped inverse would leak ~lambda^2 / sigma^2 of
+  // the null-space wish into the task (far above 1e-12); the rank-truncated one leaks nothing.
+  o.damping_min = 0.01;
   o.centring_gain = 0.5;
   o.limit_margin = 0.5;
   o.limit_gain = 0.5;
