@@ -163,6 +163,10 @@ inline Vector3 control_rotation_vector(const Matrix3& R) noexcept {
 /// \brief Hybrid force/position control through a position interface (Craig ch. 11 selection;
 /// thesis Figure 5-7 per force axis).
 ///
+/// The stiffness estimate reads the tool's position in the task frame, so it needs a task frame
+/// fixed in the world (the wall, the workpiece); with a frame that moves with the tool the
+/// position never changes, no sample is informative and only `expected_stiffness` bounds the gain.
+///
 /// Invariants: the configuration passed `make()`; unless `allow_gain_past_bound`, no force
 /// axis runs with K k beyond `gain_margin * monotone_loop_gain(interface_delay)` for the
 /// stiffness in use; integrals stay within their limits.
