@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <initializer_list>
 #include <optional>
 #include <system_error>
 
@@ -13,6 +14,21 @@
 namespace forcesense::hardware::netft {
 
 namespace {
+
+// Joins pieces by appending: GCC 12 at -O3 reports a false -Wrestrict inside libstdc++ for
+// `"literal" + std::string&&` (GCC bug 105329), so the XML text is never built that way.
+std::string concat(std::initializer_list<std::string_view> pieces) {
+  std::size_t size = 0;
+  for (const std::string_view p : pieces) {
+    size += p.size();
+  }
+  std::string out;
+  out.reserve(size);
+  for (const std::string_view p : pieces) {
+    out += p;
+  }
+  return out;
+}
 
 bool is_space(char c) noexcept {
   return c == ' ' || c == '\t' || c == '\n' || c == '\r';
@@ -30,8 +46,8 @@ std::string_view trim(std::string_view s) noexcept {
 
 // The text of the first <tag>...</tag>, trimmed; nullopt when absent.
 std::optional<std::string_view> element(std::string_view xml, std::string_view tag) {
-  const std::string open = "<" + std::string(tag) + ">";
-  const std::string close = "</" + std::string(tag) + ">";
+  const std::string open = concat({"<", tag, ">"});
+  const std::string close = concat({"</", tag, ">"});
   const std::size_t a = xml.find(open);
   if (a == std::string_view::npos) {
     return std::nullopt;
@@ -235,13 +251,16 @@ std::string make_netft_config_xml(double counts_per_force,
   };
   std::string mr;
   for (std::size_t i = 0; i < 6; ++i) {
-    mr += (i == 0 ? "" : ";") + num(rating[i]);
+    if (i != 0) {
+      mr += ';';
+    }
+    mr += num(rating[i]);
   }
-  return "<?xml version=\"1.0\"?>\n<netft>\n<cfgcpf>" + num(counts_per_force) +
-         "</cfgcpf>\n<cfgcpt>" + num(counts_per_torque) + "</cfgcpt>\n<scfgfu>" +
-         std::string(force_unit) + "</scfgfu>\n<scfgtu>" + std::string(torque_unit) +
-         "</scfgtu>\n<cfgmr>" + mr + "</cfgmr>\n<comrdtrate>" + num(rdt_rate) +
-         "</comrdtrate>\n<runstat>0x00000000</runstat>\n<setcfgsel>0</setcfgsel>\n</netft>\n";
+  return concat(
+      {"<?xml version=\"1.0\"?>\n<netft>\n<cfgcpf>", num(counts_per_force), "</cfgcpf>\n<cfgcpt>",
+       num(counts_per_torque), "</cfgcpt>\n<scfgfu>", force_unit, "</scfgfu>\n<scfgtu>",
+       torque_unit, "</scfgtu>\n<cfgmr>", mr, "</cfgmr>\n<comrdtrate>", num(rdt_rate),
+       "</comrdtrate>\n<runstat>0x00000000</runstat>\n<setcfgsel>0</setcfgsel>\n</netft>\n"});
 }
 
 }  // namespace forcesense::hardware::netft
