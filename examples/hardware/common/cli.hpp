@@ -54,7 +54,11 @@ inline std::vector<double> list(std::string_view text, std::string& error) {
     const std::string_view field = text.substr(0, cut);
     const auto v = number(field);
     if (!v) {
-      error = "'" + std::string(field) + "' is not a finite number";
+      // Appended piece by piece: GCC 12 at -O3 flags `"'" + std::string&&` with a false
+      // -Wrestrict inside libstdc++ (GCC bug 105329).
+      error = "'";
+      error += field;
+      error += "' is not a finite number";
       return {};
     }
     out.push_back(*v);
