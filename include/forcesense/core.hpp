@@ -1,8 +1,9 @@
 /// \file
-/// \brief Module header: units, spatial types, health of per-cycle outputs, status of setup code.
+/// \brief Module header: units, spatial types, distribution quantiles, health of per-cycle outputs, status of setup code.
 #pragma once
 
 #include <forcesense/core/health.hpp>
 #include <forcesense/core/spatial.hpp>
+#include <forcesense/core/statistics.hpp>
 #include <forcesense/core/status.hpp>
 #include <forcesense/core/units.hpp>

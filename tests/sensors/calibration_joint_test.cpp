@@ -641,16 +641,6 @@ TEST_CASE("a dead sensor (constant counts over the sweep) is refused by both swe
   }
 }
 
-TEST_CASE("the chi-square lower quantile matches tabulated values",
-          "[sensors][calibration][joint]") {
-  // Tables: chi2_{nu}(0.01) = 0.000157 (1), 0.0201 (2), 0.297 (4), 2.558 (10), 70.065 (100).
-  CHECK_THAT(fs::detail::cal_chi2_lower_quantile(1.0, 0.01), WithinRel(0.000157088, 1e-4));
-  CHECK_THAT(fs::detail::cal_chi2_lower_quantile(2.0, 0.01), WithinRel(0.0201007, 1e-4));
-  CHECK_THAT(fs::detail::cal_chi2_lower_quantile(4.0, 0.01), WithinRel(0.297109, 1e-4));
-  CHECK_THAT(fs::detail::cal_chi2_lower_quantile(10.0, 0.01), WithinRel(2.55821, 1e-4));
-  CHECK_THAT(fs::detail::cal_chi2_lower_quantile(100.0, 0.01), WithinRel(70.0649, 1e-4));
-}
-
 namespace {
 
 struct KnownLoadStats {

@@ -53,7 +53,7 @@
 #include <forcesense/chain/state.hpp>
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/core/status.hpp>
-#include <forcesense/detail/isolation/weighted_least_squares.hpp>
+#include <forcesense/detail/core/least_squares.hpp>
 #include <forcesense/isolation/external.hpp>
 #include <forcesense/sensors/concepts.hpp>
 
@@ -255,10 +255,10 @@ template <class S, class State>
     }
     Eigen::VectorXd w = Eigen::VectorXd::Ones(K * n);
     std::array<double, groups> var{};
-    detail::WeightedLeastSquares ls;
+    detail::LeastSquares ls;
     constexpr int passes = 3;
     for (int pass = 0; pass < passes; ++pass) {
-      ls = detail::weighted_least_squares(A, y, w);
+      ls = detail::least_squares(A, y, w);
       if (!(ls.condition < 1e8)) {
         const std::string which = detail::payload_weakest<S, State>(ls.weakest);
         return make_error(Errc::degenerate,
@@ -296,7 +296,7 @@ template <class S, class State>
         w(r) = 1.0 / var[static_cast<std::size_t>(detail::payload_group<S, State>(r % n))];
       }
     }
-    ls = detail::weighted_least_squares(A, y, w);
+    ls = detail::least_squares(A, y, w);
     if (ls.condition > options.max_condition) {
       return make_error(Errc::ill_conditioned,
                         "identify_payload: condition number " + detail::payload_num(ls.condition) +
@@ -553,8 +553,8 @@ template <class S, class ChainT>
     for (std::size_t k = 0; k < pick.size(); ++k) {
       A.middleRows(static_cast<Eigen::Index>(k) * n, n) = rows[pick[k]];
     }
-    const auto ls = detail::weighted_least_squares(A, Eigen::VectorXd::Zero(A.rows()),
-                                                   Eigen::VectorXd::Ones(A.rows()));
+    const auto ls =
+        detail::least_squares(A, Eigen::VectorXd::Zero(A.rows()), Eigen::VectorXd::Ones(A.rows()));
     if (!(ls.condition < 1e8)) {
       return make_error(Errc::degenerate,
                         "propose_poses: no set of " + std::to_string(count) +

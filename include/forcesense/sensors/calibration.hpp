@@ -45,9 +45,11 @@
 #include <forcesense/chain/dynamics.hpp>
 #include <forcesense/chain/state.hpp>
 #include <forcesense/core/spatial.hpp>
+#include <forcesense/core/statistics.hpp>
 #include <forcesense/core/status.hpp>
 #include <forcesense/core/units.hpp>
-#include <forcesense/detail/sensors/least_squares.hpp>
+#include <forcesense/detail/core/least_squares.hpp>
+#include <forcesense/detail/sensors/format.hpp>
 
 namespace forcesense {
 
@@ -288,7 +290,7 @@ SixAxisForward six_axis_forward(const std::vector<SixAxisLoadSample>& samples,
   m.dof = m.used - 7;
   const double floor = count_resolution * count_resolution / 12.0;
   for (Eigen::Index i = 0; i < 6; ++i) {
-    const CalLeastSquares ls = cal_least_squares(W, Y.col(i));
+    const LeastSquares ls = least_squares(W, Y.col(i));
     if (i == 0) {
       m.condition = ls.condition;
       m.weakest = ls.weakest;
@@ -727,7 +729,7 @@ Expected<SixAxisFit> fit_six_axis_per_axis(const std::vector<SixAxisLoadSample>&
                                               " never varies; every axis needs at least two "
                                               "different loads");
     }
-    const detail::CalLeastSquares ls = detail::cal_least_squares(A, y);
+    const detail::LeastSquares ls = detail::least_squares(A, y);
     fit.condition_number = std::max(fit.condition_number, ls.condition);
     if (!(ls.condition <= options.max_condition)) {
       return make_error(Errc::ill_conditioned,
@@ -912,40 +914,6 @@ inline double cal_mean_variance(double var, std::size_t n, double res) {
   return v;
 }
 
-/// Regularised lower incomplete gamma function P(a, x), a > 0, by its power series (converges
-/// for every x >= 0; used below only for x <= a, where it needs few terms).
-inline double cal_gamma_p(double a, double x) {
-  if (!(x > 0.0)) {
-    return 0.0;
-  }
-  double term = 1.0 / a;
-  double sum = term;
-  for (int k = 1; k < 100000; ++k) {
-    term *= x / (a + static_cast<double>(k));
-    sum += term;
-    if (term < sum * 1e-16) {
-      break;
-    }
-  }
-  return std::min(1.0, sum * std::exp(-x + a * std::log(x) - std::lgamma(a)));
-}
-
-/// Lower p-quantile (p < 0.5) of the chi-square distribution with nu > 0 degrees of freedom,
-/// by bisection on [0, nu] (the median is below the mean nu).
-inline double cal_chi2_lower_quantile(double nu, double p) {
-  double lo = 0.0;
-  double hi = nu;
-  for (int it = 0; it < 200; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    if (cal_gamma_p(0.5 * nu, 0.5 * mid) < p) {
-      lo = mid;
-    } else {
-      hi = mid;
-    }
-  }
-  return 0.5 * (lo + hi);
-}
-
 }  // namespace detail
 
 /// \brief Gain of each listed joint from readings before and while a known mass hangs
@@ -1025,8 +993,9 @@ Expected<std::vector<KnownLoadGain>> gain_from_known_load(
   const std::size_t nl = counts_loaded.size();
   const double nu = static_cast<double>(nb + nl) - 2.0;
   const bool stated = options.noise_sd > 0.0;
-  const double chi2 =
-      nu > 0.0 ? detail::cal_chi2_lower_quantile(nu, 1.0 - options.noise_confidence) : 0.0;
+  const double chi2 = nu > 0.0 ? chi_square_quantile(1.0 - options.noise_confidence,
+                                                     static_cast<int>(std::min(nu, 1e9)))
+                               : 0.0;
   const Vector3 g = state.chain().gravity_base();
   typename ChainT::JointVector jtf;
   if (!joint_torques_from_force(state, load.body, load.point, Vector3(load.mass * g), jtf)) {
@@ -1253,7 +1222,7 @@ bool cal_local_fit(const Eigen::VectorXd& x,
     }
     b(r) = y(idx[static_cast<std::size_t>(r)]);
   }
-  const CalLeastSquares ls = cal_least_squares(A, b);
+  const LeastSquares ls = least_squares(A, b);
   if (!std::isfinite(ls.condition)) {
     return false;
   }
@@ -1275,7 +1244,7 @@ inline double cal_vertex_variance(const CalLocalFit& f) {
 
 /// Whole-sweep check of the gravity sinusoid `counts = c + a sin q + b cos q`.
 struct CalSinusoidCheck {
-  CalLeastSquares ls;            // the fit
+  LeastSquares ls;               // the fit
   double noise_var = 0.0;        // of one sample, from successive residual differences
   double amplitude = 0.0;        // hypot(a, b) [counts]
   double amplitude_std = 0.0;    // its standard error [counts]
@@ -1306,7 +1275,7 @@ CalSinusoidCheck cal_sinusoid_check(const Eigen::VectorXd& x,
     A(k, 2) = std::cos(x(k));
   }
   CalSinusoidCheck out;
-  out.ls = cal_least_squares(A, y);
+  out.ls = least_squares(A, y);
   if (!(out.ls.condition < 1e10)) {
     return out;
   }
@@ -1456,7 +1425,7 @@ Expected<SweepOffset> offset_from_full_sweep(
   const double hi = x.maxCoeff();
   const detail::CalSinusoidCheck chk =
       detail::cal_sinusoid_check(x, y, options.zero_window, options.count_resolution);
-  const detail::CalLeastSquares& ls = chk.ls;
+  const detail::LeastSquares& ls = chk.ls;
   SweepOffset r;
   r.joint = joint;
   r.coverage = hi - lo;
@@ -1839,7 +1808,7 @@ Expected<JointFitReport<ChainT::dof>> fit_joint_gains_offsets(
                   " N m): not identifiable from this motion; prior kept";
       continue;
     }
-    const detail::CalLeastSquares ls = detail::cal_least_squares(A, y);
+    const detail::LeastSquares ls = detail::least_squares(A, y);
     f.condition_number = ls.condition;
     const double alpha = ls.x(0);
     const double beta = ls.x(1);

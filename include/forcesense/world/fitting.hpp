@@ -86,7 +86,7 @@
 #include <Eigen/SVD>
 
 #include <forcesense/core/status.hpp>
-#include <forcesense/world/statistics.hpp>
+#include <forcesense/core/statistics.hpp>
 
 namespace forcesense {
 

@@ -78,7 +78,7 @@
 #include <forcesense/core/status.hpp>
 #include <forcesense/world/fitting.hpp>
 #include <forcesense/world/frames.hpp>
-#include <forcesense/world/statistics.hpp>
+#include <forcesense/core/statistics.hpp>
 
 namespace forcesense {
 

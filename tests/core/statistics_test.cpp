@@ -3,7 +3,7 @@
 #include <cmath>
 #include <limits>
 
-#include <forcesense/world/statistics.hpp>
+#include <forcesense/core/statistics.hpp>
 
 #include "support/catch.hpp"
 
@@ -20,6 +20,11 @@ TEST_CASE("chi-square quantiles match tables for the gate's dimensions", "[world
   CHECK_THAT(chi_square_quantile(0.999, 10), WithinAbs(29.5883, 5e-5));
   CHECK_THAT(chi_square_quantile(0.05, 5), WithinAbs(1.1455, 5e-5));
   CHECK_THAT(chi_square_quantile(0.01, 1), WithinAbs(1.5709e-4, 5e-8));
+  // Lower tail, as the known-load gain's noise bound uses it: chi2_nu(0.01) for nu = 2, 4, 10, 100.
+  CHECK_THAT(chi_square_quantile(0.01, 2), WithinRel(0.0201007, 1e-4));
+  CHECK_THAT(chi_square_quantile(0.01, 4), WithinRel(0.297109, 1e-4));
+  CHECK_THAT(chi_square_quantile(0.01, 10), WithinRel(2.55821, 1e-4));
+  CHECK_THAT(chi_square_quantile(0.01, 100), WithinRel(70.0649, 1e-4));
   // 0.997 is the 3-sigma rate of one dimension: chi2(0.997, 1) = 2.9677² = 8.8075.
   CHECK_THAT(chi_square_quantile(0.997, 1), WithinAbs(8.8075, 5e-4));
   for (int k = 1; k <= 10; ++k) {
