@@ -56,7 +56,8 @@ LeastSquares least_squares(const Eigen::MatrixXd& A,
   for (Eigen::Index i = 0; i < sv.size(); ++i) {
     inv_sv2(i) = sv(i) > 0.0 ? 1.0 / (sv(i) * sv(i)) : 0.0;
   }
-  r.x = scale.asDiagonal() * (weighted ? svd.solve(sw.asDiagonal() * y) : svd.solve(y));
+  const Eigen::VectorXd yw = weighted ? Eigen::VectorXd(sw.asDiagonal() * y) : y;
+  r.x = scale.asDiagonal() * svd.solve(yw);
   r.cov_factor = scale.asDiagonal() * svd.matrixV() * inv_sv2.asDiagonal() *
                  svd.matrixV().transpose() * scale.asDiagonal();
   r.residual = y - A * r.x;
