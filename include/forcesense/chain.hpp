@@ -7,5 +7,6 @@
 #include <forcesense/chain/dh_rows.hpp>
 #include <forcesense/chain/dynamics.hpp>
 #include <forcesense/chain/kinematics.hpp>
+#include <forcesense/chain/mass_matrix.hpp>
 #include <forcesense/chain/payload.hpp>
 #include <forcesense/chain/state.hpp>

@@ -7,6 +7,7 @@
 
 #include <forcesense/safety/collision.hpp>
 #include <forcesense/safety/metrics.hpp>
+#include <forcesense/safety/observer.hpp>
 #include <forcesense/safety/sensitivity.hpp>
 #include <forcesense/safety/threshold.hpp>
 #include <forcesense/safety/tuning.hpp>
