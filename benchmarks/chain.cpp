@@ -1,5 +1,9 @@
 // Chain kernels, forcesense against orocos KDL in one binary (issue 3): state update, forward
-// kinematics, flange Jacobian, gravity torques, recursive Newton-Euler and J^T w, per robot.
+// kinematics, flange Jacobian, gravity torques, recursive Newton-Euler, J^T w and the mass
+// matrix (forcesense's composite-rigid-body algorithm, KDL's ChainDynParam::JntToMass), per
+// robot; and, for the growth with the number of links, Update, Jacobian, Gravity, RNEA and
+// MassMatrix on synthetic robots of 6, 12, 24 and 48 revolute links (support/synthetic_robots.hpp,
+// BM_<Kernel>/<library>/synthetic<n>).
 //
 // Names: BM_<Kernel>/<library>/<robot>, e.g. BM_Gravity/forcesense/franka_panda and
 // BM_Gravity/kdl/franka_panda. Each forcesense kernel starts from q and includes the
@@ -28,6 +32,7 @@
 #include <forcesense/chain/chain.hpp>
 #include <forcesense/chain/dynamics.hpp>
 #include <forcesense/chain/kinematics.hpp>
+#include <forcesense/chain/mass_matrix.hpp>
 #include <forcesense/chain/state.hpp>
 #include <forcesense/robots/franka_panda.hpp>
 #include <forcesense/robots/rrc_k1207i.hpp>
@@ -36,6 +41,7 @@
 #include <benchmark/benchmark.h>
 
 #include "../tests/support/chain_samples.hpp"
+#include "../tests/support/synthetic_robots.hpp"
 #if FORCESENSE_HAVE_KDL
 #include "../tests/support/kdl_reference.hpp"
 #endif
@@ -59,6 +65,7 @@ struct KdlWorkload {
         rne(model.chain, ft::to_kdl(g)),
         frames(model.chain.getNrOfSegments()),
         J(model.chain.getNrOfJoints()),
+        H(model.chain.getNrOfJoints()),
         tau(model.chain.getNrOfJoints()),
         f_ext(model.chain.getNrOfSegments(), KDL::Wrench::Zero()) {}
 
@@ -77,6 +84,7 @@ struct KdlWorkload {
   std::vector<KDL::Frame> frames;
   KDL::Frame T;
   KDL::Jacobian J;
+  KDL::JntSpaceInertiaMatrix H;
   KDL::JntArray tau;
   KDL::Wrenches f_ext;
   Eigen::Matrix<double, 6, 1> w;  // [f; n] at the flange origin, base frame
@@ -124,6 +132,7 @@ struct Workload {
   State state{chain};
   fs::Isometry3 T = fs::Isometry3::Identity();
   typename Arm::Jacobian J = Arm::Jacobian::Zero();
+  fs::MassMatrix<Arm> M = fs::MassMatrix<Arm>::Zero();
   JointVector tau = JointVector::Zero();
 #if FORCESENSE_HAVE_KDL
   std::unique_ptr<KdlWorkload> kdl;
@@ -171,6 +180,15 @@ struct RneaKernel {
     const bool ok = fs::inverse_dynamics(s, w.qd[i], w.qdd[i], w.g, w.payload, w.tau);
     benchmark::DoNotOptimize(ok);
     benchmark::DoNotOptimize(w.tau);
+  }
+};
+
+struct MassMatrixKernel {
+  template <class W>
+  static void run(const typename W::State& s, W& w, std::size_t) {
+    const bool ok = fs::mass_matrix(s, w.payload, w.M);
+    benchmark::DoNotOptimize(ok);
+    benchmark::DoNotOptimize(w.M);
   }
 };
 
@@ -246,6 +264,14 @@ struct KdlRnea {
   }
 };
 
+struct KdlMassMatrix {
+  static void run(KdlWorkload& k, std::size_t i) {
+    k.dyn.JntToMass(k.q[i], k.H);
+    benchmark::DoNotOptimize(k.H.data.data());
+    benchmark::ClobberMemory();
+  }
+};
+
 struct KdlJtF {
   static void run(KdlWorkload& k, std::size_t i) {
     k.jac.JntToJac(k.q[i], k.J);
@@ -271,6 +297,7 @@ using KdlJacobian = KdlUpdate;
 using KdlGravity = KdlUpdate;
 using KdlRnea = KdlUpdate;
 using KdlJtF = KdlUpdate;
+using KdlMassMatrix = KdlUpdate;
 #endif
 
 // ---- registration: one generic piece for every robot -----------------------------------------
@@ -307,6 +334,20 @@ void register_robot() {
   register_kernel<GravityKernel, KdlGravity>("Gravity", w, robot, true);
   register_kernel<RneaKernel, KdlRnea>("RNEA", w, robot, true);
   register_kernel<JtFKernel, KdlJtF>("JtF", w, robot, true);
+  register_kernel<MassMatrixKernel, KdlMassMatrix>("MassMatrix", w, robot, true);
+}
+
+/// The scaling set on a synthetic robot: the kernels the observer and detectors use.
+template <std::size_t N>
+void register_synthetic() {
+  using Robot = ft::SyntheticRobot<N>;
+  const auto w = std::make_shared<Workload<Robot>>();
+  const std::string robot(Robot::name);
+  register_kernel<UpdateOnly, KdlUpdate>("Update", w, robot, false);
+  register_kernel<JacobianKernel, KdlJacobian>("Jacobian", w, robot, false);
+  register_kernel<GravityKernel, KdlGravity>("Gravity", w, robot, false);
+  register_kernel<RneaKernel, KdlRnea>("RNEA", w, robot, false);
+  register_kernel<MassMatrixKernel, KdlMassMatrix>("MassMatrix", w, robot, false);
 }
 
 }  // namespace
@@ -319,6 +360,10 @@ int main(int argc, char** argv) {
   register_robot<fs::robots::RrcK1207i>();
   register_robot<fs::robots::SchunkLwa3>();
   register_robot<fs::robots::FrankaPanda>();
+  register_synthetic<6>();
+  register_synthetic<12>();
+  register_synthetic<24>();
+  register_synthetic<48>();
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;
