@@ -67,6 +67,22 @@ if(FORCESENSE_BUILD_TESTS OR FORCESENSE_BUILD_BENCHMARKS OR FORCESENSE_BUILD_EXA
   endif()
 endif()
 
+# tools/urdf_to_header and forcesense_add_robot(): URDF serial chains as robot description
+# headers. Built when urdfdom (Debian: liburdfdom-dev) is found; the headers never need it.
+find_package(urdfdom QUIET)
+option(FORCESENSE_BUILD_URDF_TOOL "Build urdf_to_header (needs urdfdom)" ${urdfdom_FOUND})
+if(FORCESENSE_BUILD_URDF_TOOL)
+  if(NOT urdfdom_FOUND)
+    message(FATAL_ERROR "FORCESENSE_BUILD_URDF_TOOL is ON but urdfdom was not found "
+                        "(Debian: apt-get install liburdfdom-dev, or run tools/setup.sh)")
+  endif()
+  add_subdirectory(tools/urdf_to_header)
+  include(cmake/forcesense_add_robot.cmake)
+  message(STATUS "forcesense: urdfdom found; urdf_to_header and forcesense_add_robot() on")
+else()
+  message(STATUS "forcesense: urdfdom not found; urdf_to_header and its tests are skipped")
+endif()
+
 if(FORCESENSE_BUILD_TESTS)
   enable_testing()
 endif()

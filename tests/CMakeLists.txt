@@ -34,7 +34,7 @@ endfunction()
 file(GLOB children RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}/*")
 foreach(area IN LISTS children)
   if(IS_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/${area}"
-     AND NOT area MATCHES "^(support|headers|realtime|cmake_consumer|include_check)$")
+     AND NOT area MATCHES "^(support|headers|realtime|cmake_consumer|include_check|data|urdf_tool)$")
     forcesense_add_test_area(${area})
   endif()
 endforeach()
@@ -68,6 +68,41 @@ endif()
 forcesense_add_test_area(realtime support/alloc_counter.cpp)
 if(TARGET forcesense_realtime_tests)
   target_compile_definitions(forcesense_realtime_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+endif()
+
+# Robot descriptions generated from the URDF fixtures (tests/data/urdf) by forcesense_add_robot():
+# the chain tests compare them with the D-H robots and with KDL built from the URDF directly
+# (urdfdom, tests only), the real-time test runs their kernels, the header check compiles them.
+set(FORCESENSE_GENERATED_ROBOT_HEADERS "")
+if(TARGET urdf_to_header)
+  set(urdf_dir "${CMAKE_CURRENT_SOURCE_DIR}/data/urdf")
+  forcesense_add_robot(forcesense_test_urdf_panda "${urdf_dir}/franka_panda.urdf" panda_link0 panda_link8
+                       HEADER urdf_franka_panda.hpp NAME franka_panda_urdf STRUCT FrankaPandaUrdf
+                       NAMESPACE forcesense::urdf_test)
+  forcesense_add_robot(forcesense_test_urdf_lwa3 "${urdf_dir}/schunk_lwa3.urdf" base_link lwa_7_link
+                       HEADER urdf_schunk_lwa3.hpp NAME schunk_lwa3_urdf STRUCT SchunkLwa3Urdf
+                       NAMESPACE forcesense::urdf_test SNAP_ANGLES 1e-5)
+  forcesense_add_robot(forcesense_test_urdf_synthetic "${urdf_dir}/synthetic.urdf" world tool0
+                       HEADER urdf_synthetic.hpp STRUCT SyntheticArm NAMESPACE forcesense::urdf_test
+                       GRAVITY "0.5,-1.0,-9.7")
+  set(urdf_robots forcesense_test_urdf_panda forcesense_test_urdf_lwa3 forcesense_test_urdf_synthetic)
+  foreach(robot IN LISTS urdf_robots)
+    get_target_property(header ${robot} FORCESENSE_ROBOT_HEADER)
+    list(APPEND FORCESENSE_GENERATED_ROBOT_HEADERS "${header}")
+  endforeach()
+  foreach(area IN ITEMS chain realtime)
+    if(TARGET forcesense_${area}_tests)
+      target_link_libraries(forcesense_${area}_tests PRIVATE ${urdf_robots})
+      target_compile_definitions(forcesense_${area}_tests PRIVATE FORCESENSE_HAVE_URDF_ROBOTS=1)
+    endif()
+  endforeach()
+  if(TARGET forcesense_chain_tests)
+    target_link_libraries(forcesense_chain_tests PRIVATE ${urdfdom_LIBRARIES})
+    target_include_directories(forcesense_chain_tests SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
+    target_compile_definitions(forcesense_chain_tests PRIVATE
+                               FORCESENSE_URDF_DIR="${urdf_dir}")
+  endif()
+  add_subdirectory(urdf_tool)
 endif()
 
 option(FORCESENSE_HEADER_CHECK "Compile every header on its own with -fno-exceptions" ON)

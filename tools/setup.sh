@@ -2,8 +2,9 @@
 # Installs what forcesense's build, tests, benchmarks and examples need on Debian 12, and only
 # what is missing (safe to run again). Run as root, or with sudo available.
 set -eu
-# libclang-rt-14-dev holds Clang's sanitizer runtimes (clang only recommends it).
-packages="cmake make g++ clang libclang-rt-14-dev libeigen3-dev catch2 libbenchmark-dev liborocos-kdl-dev gnuplot-nox clang-format"
+# libclang-rt-14-dev holds Clang's sanitizer runtimes (clang only recommends it); liburdfdom-dev
+# is for tools/urdf_to_header only (no forcesense header needs it).
+packages="cmake make g++ clang libclang-rt-14-dev libeigen3-dev catch2 libbenchmark-dev liborocos-kdl-dev liburdfdom-dev gnuplot-nox clang-format"
 missing=""
 for p in $packages; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"

@@ -20,6 +20,10 @@
 // carrying the payload's inertia (a point mass at its CoG in the tool frame). The mount
 // T_world_base is not part of the KDL chain: KDL's base is D-H frame 0 (forcesense body 0).
 //
+// Axis rows (chain/axis_link.hpp, URDF joints) map the same way with fixed = the row's origin,
+// joint = KDL's RotAxis or TransAxis about the row's axis through the joint frame's origin, and
+// post = I.
+//
 // KdlLayout::compact is what a KDL user writes for speed, one segment per joint: segment i holds
 // joint i at its root and f_tip = post_i * fixed_{i+1} (the last one post_n * flange * tool), link
 // i's inertia moved into that tip frame, the payload added to the last segment. The benchmarks
@@ -38,11 +42,13 @@
 #endif
 
 #include <cstddef>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <forcesense/chain/axis_link.hpp>
 #include <forcesense/chain/chain.hpp>
 #include <forcesense/chain/dh.hpp>
 #include <forcesense/chain/dynamics.hpp>
@@ -111,7 +117,8 @@ Eigen::Matrix<double, 6, N> to_eigen_fixed(const KDL::Jacobian& J) {
   return J.data;
 }
 
-// ---- D-H rows in KDL primitives ----------------------------------------------------------------
+// ---- D-H rows in KDL primitives (the same names for axis rows below)
+// ----------------------------------------------------------------
 
 /// The part of a D-H row before its joint (see the file comment).
 inline KDL::Frame dh_fixed_part(const DhLink& link) {
@@ -138,6 +145,27 @@ inline KDL::Frame dh_post_part(const DhLink& link) {
 /// A whole D-H row at joint value q (fixed rows such as the flange use q = 0).
 inline KDL::Frame dh_row(const DhLink& link, double q) {
   return dh_fixed_part(link) * dh_joint(link).pose(q) * dh_post_part(link);
+}
+
+// ---- axis rows (URDF joints) in KDL primitives: fixed = origin, joint = RotAxis/TransAxis about
+// the row's axis through the joint frame's origin, post = I ------------------------------------
+
+inline KDL::Frame dh_fixed_part(const AxisLink& link) {
+  return to_kdl(to_isometry(link.origin));
+}
+
+inline KDL::Joint dh_joint(const AxisLink& link) {
+  const KDL::Vector axis(link.axis[0], link.axis[1], link.axis[2]);
+  return KDL::Joint(KDL::Vector::Zero(), axis,
+                    link.type == JointType::revolute ? KDL::Joint::RotAxis : KDL::Joint::TransAxis);
+}
+
+inline KDL::Frame dh_post_part(const AxisLink&) {
+  return KDL::Frame::Identity();
+}
+
+inline KDL::Frame dh_row(const FixedTransform& t, double) {
+  return to_kdl(to_isometry(t));
 }
 
 /// Link inertia with its reference point at the link frame's origin, from the CoG and the
@@ -253,6 +281,18 @@ class KdlReference {
                const Payload& payload = {},
                KdlLayout layout = KdlLayout::split)
       : model_(make_kdl_model(arm, payload, layout)),
+        fk_(model_.chain),
+        jac_(model_.chain),
+        dyn_(model_.chain, to_kdl(g_base)),
+        rne_(model_.chain, to_kdl(g_base)),
+        q_(static_cast<unsigned int>(dof)),
+        J_(static_cast<unsigned int>(dof)),
+        f_ext_(model_.chain.getNrOfSegments(), KDL::Wrench::Zero()) {}
+
+  /// KDL's answers for a KDL chain built elsewhere (e.g. straight from a URDF), with the
+  /// segment counts and tip-to-body frames of `model` mapping forcesense's bodies.
+  KdlReference(KdlModel model, const Vector3& g_base)
+      : model_(std::move(model)),
         fk_(model_.chain),
         jac_(model_.chain),
         dyn_(model_.chain, to_kdl(g_base)),

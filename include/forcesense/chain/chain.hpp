@@ -59,6 +59,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <forcesense/chain/axis_link.hpp>
 #include <forcesense/chain/dh.hpp>
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/detail/chain/unroll.hpp>
@@ -101,12 +102,17 @@ constexpr bool is_identity_row(const DhLink& l) {
          classify_angle(l.theta_offset) == AngleKind::zero && l.a_prev == 0.0 && l.d == 0.0;
 }
 
+/// True when the fixed transform is exactly the identity.
+constexpr bool is_identity_row(const FixedTransform& t) {
+  return t.xyz == std::array<double, 3>{} && t.rotation == FixedTransform{}.rotation;
+}
+
 /// A constexpr D-H row `Source::value` in the row form of `detail::compose_dh` (its fields as
-/// static constants). The state's per-row step dispatches on this adapter; a row of another
-/// kind (a fixed transform and motion about an arbitrary axis, as a URDF joint) would get its
-/// own adapter and compose step, chosen at compile time, leaving the D-H step unchanged.
+/// static constants). The kernels dispatch on the adapter (`is_axis`, detail/chain/rows.hpp):
+/// D-H rows take the D-H steps, axis rows (`AxisRow`) their own, both folded at compile time.
 template <class Source>
 struct DhRow {
+  static constexpr bool is_axis = false;
   static constexpr double alpha_prev = Source::value.alpha_prev;
   static constexpr double a_prev = Source::value.a_prev;
   static constexpr double d = Source::value.d;
@@ -114,15 +120,80 @@ struct DhRow {
   static constexpr bool revolute = Source::value.type == JointType::revolute;
 };
 
+/// Index (0, 1, 2) of the coordinate axis that the unit vector `a` lies along, or 3.
+constexpr int axis_index_of(const std::array<double, 3>& a) {
+  for (int k = 0; k < 3; ++k) {
+    const auto i = static_cast<std::size_t>((k + 1) % 3);
+    const auto j = static_cast<std::size_t>((k + 2) % 3);
+    const double ak = a[static_cast<std::size_t>(k)];
+    if (a[i] == 0.0 && a[j] == 0.0 && (ak == 1.0 || ak == -1.0)) {
+      return k;
+    }
+  }
+  return 3;
+}
+
+/// The rotation and translation of a fixed transform as one array (R row-major, then p).
+constexpr std::array<double, 12> transform_values(const FixedTransform& t) {
+  std::array<double, 12> v{};
+  for (std::size_t i = 0; i < 9; ++i) {
+    v[i] = t.rotation[i];
+  }
+  for (std::size_t i = 0; i < 3; ++i) {
+    v[9 + i] = t.xyz[i];
+  }
+  return v;
+}
+
+/// A constexpr axis row `Source::value` (an `AxisLink`) in the row form of
+/// `detail::compose_axis`.
+template <class Source>
+struct AxisRow {
+  static constexpr bool is_axis = true;
+  static constexpr std::array<double, 12> values = transform_values(Source::value.origin);
+  static constexpr std::array<double, 3> axis = Source::value.axis;
+  static constexpr int axis_index = axis_index_of(axis);
+  static constexpr double axis_sign =
+      axis_index < 3 && axis[axis_index < 3 ? axis_index : 0] < 0.0 ? -1.0 : 1.0;
+  static constexpr double theta_offset = 0.0;
+  static constexpr bool revolute = Source::value.type == JointType::revolute;
+};
+
+/// A constexpr fixed transform `Source::value` (a `FixedTransform`) in the form of
+/// `detail::compose_fixed`.
+template <class Source>
+struct FixedRow {
+  static constexpr std::array<double, 12> values = transform_values(Source::value);
+};
+
+/// The adapter of a row of type `T`.
+template <class Source, class T = std::remove_cvref_t<decltype(Source::value)>>
+struct RowAdapter;
+
+template <class Source>
+struct RowAdapter<Source, DhLink> {
+  using type = DhRow<Source>;
+};
+
+template <class Source>
+struct RowAdapter<Source, AxisLink> {
+  using type = AxisRow<Source>;
+};
+
+template <class Source>
+struct RowAdapter<Source, FixedTransform> {
+  using type = FixedRow<Source>;
+};
+
 // Holders of one constexpr row as a type (Clang 14 rejects class NTTPs holding doubles).
 template <class Robot, std::size_t I>
 struct LinkRowSource {
-  static constexpr DhLink value = Robot::links[I];
+  static constexpr auto value = Robot::links[I];
 };
 
 template <class Robot>
 struct FlangeRowSource {
-  static constexpr DhLink value = Robot::flange;
+  static constexpr auto value = Robot::flange;
 };
 
 template <class Robot>
@@ -131,13 +202,25 @@ struct BaseRowSource {
 };
 
 template <class Robot, std::size_t I>
-using LinkRow = DhRow<LinkRowSource<Robot, I>>;  ///< row I of `Robot::links`
+using LinkRow = typename RowAdapter<LinkRowSource<Robot, I>>::type;  ///< row I of `Robot::links`
 
 template <class Robot>
-using FlangeRow = DhRow<FlangeRowSource<Robot>>;  ///< `Robot::flange`
+using FlangeRow = typename RowAdapter<FlangeRowSource<Robot>>::type;  ///< `Robot::flange`
 
 template <class Robot>
 using BaseRow = DhRow<BaseRowSource<Robot>>;  ///< `Robot::base`, or the identity
+
+/// The two row kinds of a description: D-H rows with a D-H flange (and optional D-H base), or
+/// axis rows with a fixed-transform flange.
+template <class Robot>
+concept DhRows = ArrayOf<decltype(Robot::links), DhLink> && requires {
+  { Robot::flange } -> std::convertible_to<DhLink>;
+};
+
+template <class Robot>
+concept AxisRows = ArrayOf<decltype(Robot::links), AxisLink> && !HasBaseRow<Robot> && requires {
+  { Robot::flange } -> std::convertible_to<FixedTransform>;
+};
 
 }  // namespace detail
 
@@ -148,13 +231,12 @@ using BaseRow = DhRow<BaseRowSource<Robot>>;  ///< `Robot::base`, or the identit
 template <class Robot>
 concept RobotDescription = requires {
   { Robot::name } -> std::convertible_to<std::string_view>;
-  { Robot::flange } -> std::convertible_to<DhLink>;
 }
 
-&&detail::ArrayOf<decltype(Robot::links), DhLink>&&
-        detail::ArrayOf<decltype(Robot::masses), LinkMass>&&
-            detail::ArrayOf<decltype(Robot::limits), JointLimits>&&
-                detail::ArrayOf<decltype(Robot::gravity), double> &&
+&&(detail::DhRows<Robot> ||
+   detail::AxisRows<Robot>)&&detail::ArrayOf<decltype(Robot::masses), LinkMass>&& detail::
+        ArrayOf<decltype(Robot::limits), JointLimits>&& detail::ArrayOf<decltype(Robot::gravity),
+                                                                        double> &&
     (Robot::links.size() >= 1) && (Robot::links.size() == Robot::masses.size()) &&
     (Robot::links.size() == Robot::limits.size()) && (Robot::gravity.size() == 3);
 

@@ -23,6 +23,7 @@
 #include <forcesense/chain/state.hpp>
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/core/status.hpp>
+#include <forcesense/detail/chain/rows.hpp>
 #include <forcesense/detail/chain/unroll.hpp>
 #include <forcesense/detail/chain/vec.hpp>
 
@@ -106,10 +107,12 @@ template <class ChainT>
       S += m * detail::load3(cogs[k + 1].data());
     }
     const FrameView joint{poses[k + 1].data()};
-    if constexpr (Robot::links[k].type == JointType::revolute) {
-      out[k] = detail::dot(S - M * joint.origin(), detail::cross(joint.z(), g));
+    using Row = detail::LinkRow<Robot, k>;
+    const V3 z = detail::joint_axis<Row>(joint);
+    if constexpr (Row::revolute) {
+      out[k] = detail::dot(S - M * joint.origin(), detail::cross(z, g));
     } else {
-      out[k] = -M * detail::dot(joint.z(), g);
+      out[k] = -M * detail::dot(z, g);
     }
   });
   return true;
@@ -165,15 +168,17 @@ FORCESENSE_DETAIL_INLINE inline bool joint_torques_from_point_load(
       [&](auto i) FORCESENSE_DETAIL_INLINE {
         constexpr std::size_t k = decltype(i)::value;
         const FrameView joint{poses[k + 1].data()};
-        if constexpr (Robot::links[k].type == JointType::revolute) {
+        using Row = LinkRow<Robot, k>;
+        const V3 z = joint_axis<Row>(joint);
+        if constexpr (Row::revolute) {
           const V3 moment = cross(p - joint.origin(), f);  // about o_i
           if constexpr (WithMoment) {
-            out[k] = dot(joint.z(), moment + m);
+            out[k] = dot(z, moment + m);
           } else {
-            out[k] = dot(joint.z(), moment);
+            out[k] = dot(z, moment);
           }
         } else {
-          out[k] = dot(joint.z(), f);
+          out[k] = dot(z, f);
         }
       },
       [&](auto i) FORCESENSE_DETAIL_INLINE { out[decltype(i)::value] = 0.0; });
@@ -230,7 +235,9 @@ template <class ChainT>
 /// Craig's iterative Newton-Euler formulation, every vector in the frame of its link, so that
 /// inertia tensors, CoGs and the D-H offsets `r_i = (a_{i-1}, -sin(alpha_{i-1}) d_i,
 /// cos(alpha_{i-1}) d_i)` are compile-time constants, and a change of frame is
-/// `R_i = RotX(alpha_{i-1}) RotZ(theta_i)` (cos and sin of theta_i from the state). Forward pass
+/// `R_i = RotX(alpha_{i-1}) RotZ(theta_i)` (cos and sin of theta_i from the state). For axis
+/// rows, `r_i` is the row's translation `p` (plus `q_i R a` when prismatic),
+/// `R_i = R Rot(a, q_i)` and `z` below is the row's axis `a`. Forward pass
 /// (base at rest, accelerated by `-g_base` so that gravity enters every link), revolute joint i:
 /// `w_i = R_i^T w_{i-1} + z qd_i`, `wd_i = R_i^T wd_{i-1} + (R_i^T w_{i-1}) x z qd_i + z qdd_i`,
 /// origin acceleration `a_i = R_i^T (a_{i-1} + wd_{i-1} x r_i + w_{i-1} x (w_{i-1} x r_i))`
@@ -279,7 +286,7 @@ template <class ChainT>
     using Row = detail::LinkRow<Robot, k>;
     if constexpr (Row::revolute) {
       return std::array<double, 2>{cos_theta[k], sin_theta[k]};
-    } else {
+    } else {  // unused by axis rows
       return std::array<double, 2>{detail::exact_cos(Row::theta_offset),
                                    detail::exact_sin(Row::theta_offset)};
     }
@@ -304,24 +311,24 @@ template <class ChainT>
     const auto [c, sn] = cs(i);
     // a_i = R^T (a_{i-1} + wd_{i-1} x r + w_{i-1} x (w_{i-1} x r)), r = o_i in frame i-1
     if constexpr (Row::revolute) {
-      constexpr V3 r = detail::row_offset<Row>(0.0);
+      constexpr V3 r = detail::row_origin<Row>(0.0);
       if constexpr (r.x != 0.0 || r.y != 0.0 || r.z != 0.0) {
         a += detail::cross_const(wd, r) + cross(w, detail::cross_const(w, r));
       }
     } else {
-      const V3 r = detail::row_offset<Row>(q_data[k]);
+      const V3 r = detail::row_origin<Row>(q_data[k]);
       a += cross(wd, r) + cross(w, cross(w, r));
     }
-    a = detail::to_child<Row>(a, c, sn);
-    w = detail::to_child<Row>(w, c, sn);
-    wd = detail::to_child<Row>(wd, c, sn);
+    a = detail::row_to_child<Row>(a, c, sn);
+    w = detail::row_to_child<Row>(w, c, sn);
+    wd = detail::row_to_child<Row>(wd, c, sn);
     if constexpr (Row::revolute) {
-      // w_i = w + z qd, wd_i = wd + w x z qd + z qdd, with z = (0, 0, 1)
-      wd += V3{w.y * qd_data[k], -w.x * qd_data[k], qdd_data[k]};
-      w.z += qd_data[k];
+      // w_i = w + z qd, wd_i = wd + w x z qd + z qdd (z: the joint axis, (0, 0, 1) for D-H)
+      wd += detail::axis_rate<Row>(w, qd_data[k], qdd_data[k]);
+      w = detail::plus_axis<Row>(w, qd_data[k]);
     } else {
       // a_i += 2 w x z qd + z qdd
-      a += V3{2.0 * w.y * qd_data[k], -2.0 * w.x * qd_data[k], qdd_data[k]};
+      a += detail::axis_rate<Row>(2.0 * w, qd_data[k], qdd_data[k]);
     }
     if constexpr (detail::link_is_dynamic<Robot, k>) {
       constexpr LinkMass lm = detail::link_mass<Robot, k>;
@@ -355,25 +362,26 @@ template <class ChainT>
     if constexpr (k + 1 < n) {
       using Child = detail::LinkRow<Robot, k + 1>;
       const auto [c, sn] = cs(std::integral_constant<std::size_t, k + 1>{});
-      f = detail::to_parent<Child>(f, c, sn);
-      h = detail::to_parent<Child>(h, c, sn);
+      f = detail::row_to_parent<Child>(f, c, sn);
+      h = detail::row_to_parent<Child>(h, c, sn);
       if constexpr (Child::revolute) {
-        constexpr V3 r = detail::row_offset<Child>(0.0);
+        constexpr V3 r = detail::row_origin<Child>(0.0);
         if constexpr (r.x != 0.0 || r.y != 0.0 || r.z != 0.0) {
           h += detail::const_cross(r, f);
         }
       } else {
-        h += cross(detail::row_offset<Child>(q_data[k + 1]), f);
+        h += cross(detail::row_origin<Child>(q_data[k + 1]), f);
       }
     }
     if constexpr (detail::link_is_dynamic<Robot, k>) {
       f += force[k];
       h += moment[k];
     }
-    if constexpr (detail::LinkRow<Robot, k>::revolute) {
-      out[k] = h.z;  // z_i . n_i
+    using Row = detail::LinkRow<Robot, k>;
+    if constexpr (Row::revolute) {
+      out[k] = detail::along_axis<Row>(h);  // z_i . n_i
     } else {
-      out[k] = f.z;  // z_i . f_i
+      out[k] = detail::along_axis<Row>(f);  // z_i . f_i
     }
   });
   return true;

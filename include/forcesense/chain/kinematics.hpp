@@ -15,6 +15,7 @@
 #include <forcesense/chain/state.hpp>
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/core/status.hpp>
+#include <forcesense/detail/chain/rows.hpp>
 #include <forcesense/detail/chain/unroll.hpp>
 #include <forcesense/detail/chain/vec.hpp>
 
@@ -74,7 +75,8 @@ template <class ChainT>
 
 /// \brief Geometric Jacobian of the point `p_body` fixed on body `body`.
 ///
-/// Column i (joint i, axis z_i through origin o_i, both in base frame 0):
+/// Column i (joint i, axis z_i through origin o_i, both in base frame 0; for an axis row z_i is
+/// its `axis` in base frame 0):
 /// revolute `[z_i x (p - o_i); z_i]`, prismatic `[z_i; 0]` (Craig ch. 5). Columns of joints
 /// that do not move the body (i > body) are zero; for the base (body 0) J is zero. Rows 0-2 give
 /// the velocity of the point [m/s per rad/s or m/s], rows 3-5 the body's angular velocity.
@@ -111,11 +113,13 @@ template <class ChainT>
         constexpr std::size_t k = decltype(i)::value;
         const FrameView joint{poses[k + 1].data()};
         double* col = out + 6 * k;
-        if constexpr (Robot::links[k].type == JointType::revolute) {
-          detail::store3(detail::cross(joint.z(), p - joint.origin()), col);  // z_i x (p - o_i)
-          detail::store3(joint.z(), col + 3);                                 // z_i
+        using Row = detail::LinkRow<Robot, k>;
+        const V3 z = detail::joint_axis<Row>(joint);
+        if constexpr (Row::revolute) {
+          detail::store3(detail::cross(z, p - joint.origin()), col);  // z_i x (p - o_i)
+          detail::store3(z, col + 3);                                 // z_i
         } else {
-          detail::store3(joint.z(), col);  // z_i
+          detail::store3(z, col);  // z_i
           detail::store3(V3{0.0, 0.0, 0.0}, col + 3);
         }
       },

@@ -13,6 +13,7 @@
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/core/status.hpp>
 #include <forcesense/detail/chain/compose.hpp>
+#include <forcesense/detail/chain/rows.hpp>
 #include <forcesense/detail/chain/sincos.hpp>
 #include <forcesense/detail/chain/unroll.hpp>
 #include <forcesense/detail/chain/vec.hpp>
@@ -83,6 +84,8 @@ class ChainState {
     constexpr auto n = static_cast<std::size_t>(dof);
     if constexpr (detail::is_identity_row(RobotType::flange)) {
       copy_pose(T_base_body_[n], T_base_body_[n + 1]);
+    } else if constexpr (detail::AxisRows<RobotType>) {
+      detail::compose_fixed<detail::FlangeRow<RobotType>>(T_base_body_[n], T_base_body_[n + 1]);
     } else {
       detail::compose_dh<detail::FlangeRow<RobotType>, true>(T_base_body_[n], 0.0, 1.0, 0.0,
                                                              T_base_body_[n + 1]);
@@ -171,17 +174,24 @@ class ChainState {
     return T;
   }
 
-  /// \brief Unit axis z_i of joint `joint` in base frame 0.
+  /// \brief Unit axis of joint `joint` in base frame 0: z_i for D-H rows, the row's `axis`
+  /// turned into base frame 0 for axis rows.
   /// \param[in] joint 1 .. dof
-  /// \return z of D-H frame `joint` [unitless]; NaN when the state is invalid
+  /// \return the axis [unitless]; NaN when the state is invalid
   /// \note Real-time: noexcept, no allocation.
   [[nodiscard]] Vector3 axis_base(int joint) const noexcept {
     FORCESENSE_ASSERT(joint >= 1 && joint <= dof, "ChainState: joint index out of range");
-    return T_base_body_[static_cast<std::size_t>(joint)].linear().col(2);
+    const auto& R = T_base_body_[static_cast<std::size_t>(joint)].linear();
+    if constexpr (detail::AxisRows<RobotType>) {
+      const auto& a = RobotType::links[static_cast<std::size_t>(joint - 1)].axis;
+      return R * Vector3(a[0], a[1], a[2]);
+    } else {
+      return R.col(2);
+    }
   }
 
-  /// \brief Origin of D-H frame `joint` (a point on the joint's axis) in base frame 0 [m]; NaN
-  /// when the state is invalid.
+  /// \brief Origin of frame `joint` (a point on the joint's axis) in base frame 0 [m]; NaN when
+  /// the state is invalid.
   /// \param[in] joint 1 .. dof
   /// \note Real-time: noexcept, no allocation.
   [[nodiscard]] Vector3 origin_base(int joint) const noexcept {
@@ -205,8 +215,8 @@ class ChainState {
   }
 
   /// \brief cos(theta_i) of every revolute joint i (index i - 1) for the last successful update,
-  /// theta_i = q_i + theta_offset_i; entries of prismatic joints and past dof are unspecified.
-  /// For unrolled algorithms that work in link frames.
+  /// theta_i = q_i + theta_offset_i (axis rows: theta_i = q_i); entries of prismatic joints and
+  /// past dof are unspecified. For unrolled algorithms that work in link frames.
   [[nodiscard]] const auto& joint_cos() const noexcept { return cos_; }
 
   /// \brief sin(theta_i) of every revolute joint i (index i - 1); see `joint_cos()`.
@@ -235,12 +245,12 @@ class ChainState {
     std::array<double, m> theta{};
     detail::static_for<n>([&](auto i) FORCESENSE_DETAIL_INLINE {
       constexpr std::size_t k = decltype(i)::value;
-      constexpr DhLink link = RobotType::links[k];
-      if constexpr (link.type == JointType::revolute) {
-        if constexpr (detail::classify_angle(link.theta_offset) == detail::AngleKind::zero) {
+      using Row = detail::LinkRow<RobotType, k>;
+      if constexpr (Row::revolute) {
+        if constexpr (detail::classify_angle(Row::theta_offset) == detail::AngleKind::zero) {
           theta[k] = q_.data()[k];
         } else {
-          theta[k] = q_.data()[k] + link.theta_offset;
+          theta[k] = q_.data()[k] + Row::theta_offset;
         }
       } else {
         theta[k] = 0.0;
@@ -252,8 +262,8 @@ class ChainState {
     detail::static_for<n>([&](auto i) FORCESENSE_DETAIL_INLINE {
       constexpr std::size_t k = decltype(i)::value;
       const Isometry3& prev = k == 0 ? T_base_pre : T_base_body_[k];
-      detail::compose_dh<detail::LinkRow<RobotType, k>>(prev, q_.data()[k], c[k], s[k],
-                                                        T_base_body_[k + 1]);
+      detail::compose_row<detail::LinkRow<RobotType, k>>(prev, q_.data()[k], c[k], s[k],
+                                                         T_base_body_[k + 1]);
     });
   }
 
