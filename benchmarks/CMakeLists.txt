@@ -11,3 +11,14 @@ foreach(source IN LISTS sources)
   list(APPEND FORCESENSE_BENCHMARK_TARGETS ${target})
 endforeach()
 set(FORCESENSE_BENCHMARK_TARGETS ${FORCESENSE_BENCHMARK_TARGETS} PARENT_SCOPE)
+
+# The Panda generated from its URDF (tests/data/urdf) beside the D-H Panda, when urdf_to_header
+# is built.
+if(TARGET urdf_to_header AND TARGET forcesense_bench_chain)
+  forcesense_add_robot(forcesense_bench_urdf_panda
+                       "${PROJECT_SOURCE_DIR}/tests/data/urdf/franka_panda.urdf" panda_link0 panda_link8
+                       HEADER urdf_franka_panda.hpp NAME franka_panda_urdf STRUCT FrankaPandaUrdf
+                       NAMESPACE forcesense::urdf_bench)
+  target_link_libraries(forcesense_bench_chain PRIVATE forcesense_bench_urdf_panda)
+  target_compile_definitions(forcesense_bench_chain PRIVATE FORCESENSE_HAVE_URDF_PANDA=1)
+endif()

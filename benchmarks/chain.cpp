@@ -15,6 +15,10 @@
 // segments. Both sides use the robot's documented gravity and the same payload (2 kg, CoG 5 cm
 // along the tool z axis). This target is built without -march=native (KDL is baseline x86-64).
 //
+// With urdfdom, the Panda generated from its URDF (axis rows, robot name franka_panda_urdf) runs
+// next to the D-H Panda: same arm, same masses, same samples (the limits differ slightly: the
+// URDF's hard limits instead of the D-H description's).
+//
 // Run: forcesense_bench_chain --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <cstddef>
 #include <memory>
@@ -34,6 +38,10 @@
 #include <forcesense/robots/schunk_lwa3.hpp>
 
 #include <benchmark/benchmark.h>
+
+#if FORCESENSE_HAVE_URDF_PANDA
+#include <urdf_franka_panda.hpp>  // generated from tests/data/urdf/franka_panda.urdf
+#endif
 
 #include "../tests/support/chain_samples.hpp"
 #if FORCESENSE_HAVE_KDL
@@ -319,6 +327,9 @@ int main(int argc, char** argv) {
   register_robot<fs::robots::RrcK1207i>();
   register_robot<fs::robots::SchunkLwa3>();
   register_robot<fs::robots::FrankaPanda>();
+#if FORCESENSE_HAVE_URDF_PANDA
+  register_robot<fs::urdf_bench::FrankaPandaUrdf>();  // the same arm as axis rows from its URDF
+#endif
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;

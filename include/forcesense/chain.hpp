@@ -2,6 +2,7 @@
 /// \brief Module header: D-H rows, compile-time chains, chain state, kinematics and dynamics.
 #pragma once
 
+#include <forcesense/chain/axis_link.hpp>
 #include <forcesense/chain/chain.hpp>
 #include <forcesense/chain/dh.hpp>
 #include <forcesense/chain/dh_rows.hpp>

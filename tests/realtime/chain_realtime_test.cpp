@@ -12,6 +12,12 @@
 #include "support/alloc_counter.hpp"
 #include "support/catch.hpp"
 
+#if FORCESENSE_HAVE_URDF_ROBOTS
+#include <urdf_franka_panda.hpp>
+#include <urdf_schunk_lwa3.hpp>
+#include <urdf_synthetic.hpp>
+#endif
+
 namespace fs = forcesense;
 
 namespace {
@@ -110,3 +116,12 @@ TEST_CASE("chain update, Jacobian, gravity, J^T f, J^T wrench and RNEA allocate 
   check_cycle_allocates_nothing<fs::Chain<fs::robots::BarrettBh8Finger<2>>>();
   check_cycle_allocates_nothing<fs::Chain<fs::robots::BarrettBh8Finger<3>>>();
 }
+
+#if FORCESENSE_HAVE_URDF_ROBOTS
+TEST_CASE("every chain kernel on robots generated from URDF allocates nothing",
+          "[realtime][chain][urdf]") {
+  check_cycle_allocates_nothing<fs::Chain<fs::urdf_test::FrankaPandaUrdf>>();
+  check_cycle_allocates_nothing<fs::Chain<fs::urdf_test::SchunkLwa3Urdf>>();
+  check_cycle_allocates_nothing<fs::Chain<fs::urdf_test::SyntheticArm>>();
+}
+#endif

@@ -7,9 +7,15 @@
 /// from a chain is fixed-size; constant D-H values (alpha of 0, +-90 or 180 degrees, zero a or d,
 /// zero masses) are folded away at compile time by `ChainState::update` and the dynamics.
 ///
+/// Rows come in two kinds, stated once by the element type of `Robot::links`: D-H rows
+/// (`DhLink`, chain/dh_rows.hpp) or axis rows (`AxisLink`, chain/axis_link.hpp: a URDF joint's
+/// fixed transform, then motion about an arbitrary unit axis; tools/urdf_to_header writes them
+/// from a URDF). Every kernel dispatches on the kind at compile time.
+///
 /// Body indices, used by every kinematics and dynamics function:
-/// - 0: the base (D-H frame 0);
-/// - 1 .. dof: link i, whose frame is D-H frame i, moved by joint i;
+/// - 0: the base (D-H frame 0; for axis rows, the frame the first row's origin is given in);
+/// - 1 .. dof: link i, whose frame is D-H frame i (axis rows: joint i's child frame), moved by
+///   joint i;
 /// - dof + 1: the flange (fixed to link dof through `Robot::flange`);
 /// - dof + 2: the tool (fixed to the flange through `Chain::T_flange_tool`).
 ///
@@ -224,10 +230,12 @@ concept AxisRows = ArrayOf<decltype(Robot::links), AxisLink> && !HasBaseRow<Robo
 
 }  // namespace detail
 
-/// \brief What a robot description provides: `name`, and same-length `links` (D-H rows, row i =
-/// joint i), `masses` (link i), `limits` (joint i), a fixed `flange` row, and `gravity` (the
-/// documented mounting's gravity in base frame 0 [m/s^2]); optionally a fixed `base` row.
-/// All data is `static constexpr`, in SI units.
+/// \brief What a robot description provides: `name`, and same-length `links` (row i = joint i),
+/// `masses` (link i), `limits` (joint i), a fixed `flange`, and `gravity` (the documented
+/// mounting's gravity in base frame 0 [m/s^2]). The rows are either `DhLink` with a `DhLink`
+/// flange and optionally a fixed D-H `base` row, or `AxisLink` with a `FixedTransform` flange
+/// (no `base`: fold a fixed base transform into the first row's origin). All data is
+/// `static constexpr`, in SI units.
 template <class Robot>
 concept RobotDescription = requires {
   { Robot::name } -> std::convertible_to<std::string_view>;

@@ -22,9 +22,10 @@
 /// \endcode
 ///
 /// Every row here is a modified D-H row (Craig eq. 3.6). The chain folds each row at compile
-/// time through an adapter chosen per row type (chain.hpp, `detail::DhRow`); another row kind,
-/// such as a URDF joint's fixed transform followed by motion about an arbitrary axis, would come
-/// as its own literal type, builder and adapter, so the D-H rows keep their folded fast path.
+/// time through an adapter chosen per row type (chain.hpp, `detail::DhRow`); the other row kind,
+/// a URDF joint's fixed transform followed by motion about an arbitrary axis, has its own type,
+/// builders and adapter (chain/axis_link.hpp, `detail::AxisRow`), so the D-H rows keep their
+/// folded fast path.
 #pragma once
 
 #include <array>
