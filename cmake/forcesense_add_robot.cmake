@@ -4,7 +4,9 @@
 # Generates, at build time, a robot description header from the serial chain BASE -> TIP of a
 # URDF with urdf_to_header (tools/urdf_to_header), and makes TARGET an INTERFACE library that
 # carries it: a consumer that links TARGET includes <HEADER> (default <TARGET.hpp>) and uses
-# forcesense::Chain<NS::Ident>. The header is regenerated when the URDF or the tool changes.
+# forcesense::Chain<NS::Ident>. The header is regenerated when the URDF or the tool changes. A
+# failing urdf_to_header (exit status 2: invalid URDF, branch, unsupported joint, missing link)
+# fails the build with its message.
 function(forcesense_add_robot target urdf base tip)
   cmake_parse_arguments(PARSE_ARGV 4 arg "" "HEADER;NAME;STRUCT;NAMESPACE;GRAVITY;SNAP_ANGLES" "")
   if(arg_UNPARSED_ARGUMENTS)
@@ -29,13 +31,19 @@ function(forcesense_add_robot target urdf base tip)
       list(APPEND options ${flag} "${arg_${key}}")
     endif()
   endforeach()
-  add_custom_command(OUTPUT "${header}"
+  # The header is replaced only when its text changes (a rebuilt tool that writes the same text
+  # recompiles nothing); the stamp records that the generation ran.
+  set(stamp "${dir}/${arg_HEADER}.stamp")
+  add_custom_command(OUTPUT "${stamp}"
+                     BYPRODUCTS "${header}"
                      COMMAND ${CMAKE_COMMAND} -E make_directory "${dir}"
-                     COMMAND urdf_to_header "${urdf}" "${base}" "${tip}" -o "${header}" ${options}
+                     COMMAND urdf_to_header "${urdf}" "${base}" "${tip}" -o "${header}.new" ${options}
+                     COMMAND ${CMAKE_COMMAND} -E copy_if_different "${header}.new" "${header}"
+                     COMMAND ${CMAKE_COMMAND} -E touch "${stamp}"
                      DEPENDS urdf_to_header "${urdf}"
                      COMMENT "urdf_to_header: ${arg_HEADER} from ${urdf} (${base} -> ${tip})"
                      VERBATIM)
-  add_custom_target(${target}_header DEPENDS "${header}")
+  add_custom_target(${target}_header DEPENDS "${stamp}")
   add_library(${target} INTERFACE)
   target_include_directories(${target} INTERFACE "${dir}")
   target_link_libraries(${target} INTERFACE forcesense::forcesense)

@@ -1,5 +1,6 @@
 /// \file
-/// \brief Module header: D-H rows, compile-time chains, chain state, kinematics and dynamics.
+/// \brief Module header: D-H and axis (URDF) rows, compile-time chains, chain state, kinematics and
+/// dynamics.
 #pragma once
 
 #include <forcesense/chain/axis_link.hpp>

@@ -17,6 +17,7 @@
 // Exit status: 0 on success; 2 on a usage error, an unreadable or invalid URDF, a missing link,
 // a tip that is not below the base, a branch between base and tip, an unsupported joint type
 // (floating, planar) or a chain without moving joints; 1 when the header cannot be written.
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -326,6 +327,21 @@ std::string identifier(const std::string& name) {
   return out;
 }
 
+/// `text` as the contents of a C++ string literal (quotes and backslashes escaped, control
+/// characters dropped).
+std::string literal(const std::string& text) {
+  std::string out;
+  for (char ch : text) {
+    if (ch == '"' || ch == '\\') {
+      out += '\\';
+    }
+    if (std::iscntrl(static_cast<unsigned char>(ch)) == 0) {
+      out += ch;
+    }
+  }
+  return out;
+}
+
 std::string join(const std::vector<std::string>& parts, const std::string& sep) {
   std::string s;
   for (std::size_t i = 0; i < parts.size(); ++i) {
@@ -506,7 +522,8 @@ int main(int argc, char** argv) {
     << "/// \\brief " << name << " from " << opt.urdf << " (`" << opt.base << "` to `" << opt.tip
     << "`), axis rows.\n"
     << "struct " << ident << " {\n"
-    << "  static constexpr std::string_view name = \"" << name << "\";  ///< identifier\n\n"
+    << "  static constexpr std::string_view name = \"" << literal(name)
+    << "\";  ///< identifier\n\n"
     << "  /// Joint rows: origin translation [m], rotation (row-major), unit axis, kind.\n"
     << "  static constexpr std::array<forcesense::AxisLink, " << n << "> links{\n";
   for (const Row& r : rows) {

@@ -160,7 +160,7 @@ struct AxisRow {
   static constexpr std::array<double, 3> axis = Source::value.axis;
   static constexpr int axis_index = axis_index_of(axis);
   static constexpr double axis_sign =
-      axis_index < 3 && axis[axis_index < 3 ? axis_index : 0] < 0.0 ? -1.0 : 1.0;
+      axis_index < 3 && axis[static_cast<std::size_t>(axis_index % 3)] < 0.0 ? -1.0 : 1.0;
   static constexpr double theta_offset = 0.0;
   static constexpr bool revolute = Source::value.type == JointType::revolute;
 };
