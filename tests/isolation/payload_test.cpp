@@ -7,12 +7,16 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <numbers>
 #include <random>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Cholesky>
 
+#include <forcesense/chain/axis_link.hpp>
+#include <forcesense/chain/chain.hpp>
 #include <forcesense/isolation/payload.hpp>
 
 #include "support/catch.hpp"
@@ -293,4 +297,37 @@ TEST_CASE("propose_poses finds the D-optimal subset that brute force finds",
       fs::Errc::invalid_argument);
   CHECK(fs::propose_poses(wrist, arm, std::span<const ft::Lwa3::JointVector>(candidates), 13)
             .code() == fs::Errc::invalid_argument);
+}
+
+namespace payload_test_fixtures {
+
+// Joint 1 has no position limits (a URDF continuous joint, infinite limits), joint 2 has.
+struct ContinuousFirst {
+  static constexpr std::string_view name = "continuous_first";
+  static constexpr std::array<fs::AxisLink, 2> links{
+      fs::axis_link_rpy({0.0, 0.0, 0.1}, {0.0, 0.0, 0.0}, {0.0, 0.0, 1.0}),
+      fs::axis_link_rpy({0.2, 0.0, 0.0}, {0.0, 0.0, 0.0}, {0.0, 1.0, 0.0})};
+  static constexpr std::array<fs::LinkMass, 2> masses{};
+  static constexpr std::array<fs::JointLimits, 2> limits{
+      fs::joint_limits(-std::numeric_limits<double>::infinity(),
+                       std::numeric_limits<double>::infinity(),
+                       0.0,
+                       0.0),
+      fs::joint_limits(-1.0, 1.0, 0.0, 0.0)};
+  static constexpr fs::FixedTransform flange{};
+  static constexpr std::array<double, 3> gravity{0.0, 0.0, -9.81};
+};
+
+}  // namespace payload_test_fixtures
+
+TEST_CASE("random_configurations draws a joint without position limits from one turn",
+          "[isolation][payload]") {
+  using Arm = fs::Chain<payload_test_fixtures::ContinuousFirst>;
+  const auto candidates = fs::random_configurations<Arm>(200, 7U, 0.1);
+  REQUIRE(candidates.size() == 200);
+  for (const auto& q : candidates) {
+    REQUIRE(q.allFinite());
+    CHECK(std::abs(q(0)) <= std::numbers::pi - 0.1);
+    CHECK(std::abs(q(1)) <= 0.9);
+  }
 }

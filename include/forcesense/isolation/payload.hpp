@@ -41,6 +41,7 @@
 #include <cstddef>
 #include <cstdio>
 #include <limits>
+#include <numbers>
 #include <random>
 #include <span>
 #include <string>
@@ -572,7 +573,8 @@ template <class S, class ChainT>
   }
 
 /// \brief `count` joint configurations drawn uniformly inside the chain's joint limits, each
-/// shrunk by `margin` from both ends: candidates for `propose_poses`.
+/// shrunk by `margin` from both ends: candidates for `propose_poses`. A joint without position
+/// limits (a non-finite limit, as a URDF continuous joint has) is drawn from one turn, [-pi, pi].
 /// \param[in] count  configurations wanted
 /// \param[in] seed   seed of the generator (fixed seed: reproducible)
 /// \param[in] margin distance kept from each limit [rad or m], >= 0
@@ -587,10 +589,12 @@ std::vector<typename ChainT::JointVector> random_configurations(std::size_t coun
   for (auto& q : out) {
     for (int i = 0; i < ChainT::dof; ++i) {
       const auto& lim = ChainT::RobotType::limits[static_cast<std::size_t>(i)];
-      double lo = lim.lower + margin;
-      double hi = lim.upper - margin;
+      const double lower = std::isfinite(lim.lower) ? lim.lower : -std::numbers::pi;
+      const double upper = std::isfinite(lim.upper) ? lim.upper : std::numbers::pi;
+      double lo = lower + margin;
+      double hi = upper - margin;
       if (!(hi > lo)) {
-        lo = hi = 0.5 * (lim.lower + lim.upper);
+        lo = hi = 0.5 * (lower + upper);
       }
       q(i) = std::uniform_real_distribution<double>(lo, std::nextafter(hi, hi + 1.0))(rng);
     }
