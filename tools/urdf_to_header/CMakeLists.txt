@@ -7,3 +7,7 @@ target_include_directories(urdf_to_header SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS}
 if(COMMAND forcesense_set_warnings)
   forcesense_set_warnings(urdf_to_header)
 endif()
+# As a subproject, the tool is built only when forcesense_add_robot() needs it.
+if(NOT FORCESENSE_IS_TOP)
+  set_target_properties(urdf_to_header PROPERTIES EXCLUDE_FROM_ALL ON)
+endif()
