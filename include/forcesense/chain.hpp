@@ -1,8 +1,9 @@
 /// \file
-/// \brief Module header: D-H rows, compile-time chains, chain state, kinematics, dynamics and
-/// differential IK.
+/// rief Module header: D-H and axis (URDF) rows, compile-time chains, chain state, kinematics,
+/// dynamics, the mass matrix and differential IK.
 #pragma once
 
+#include <forcesense/chain/axis_link.hpp>
 #include <forcesense/chain/chain.hpp>
 #include <forcesense/chain/dh.hpp>
 #include <forcesense/chain/dh_rows.hpp>

@@ -27,6 +27,7 @@
 #include <forcesense/chain/state.hpp>
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/detail/chain/compose.hpp>
+#include <forcesense/detail/chain/rows.hpp>
 #include <forcesense/detail/chain/unroll.hpp>
 #include <forcesense/detail/chain/vec.hpp>
 
@@ -107,15 +108,32 @@ FORCESENSE_DETAIL_INLINE inline std::array<double, 2> link_cos_sin(
   }
 }
 
+/// The joint axis of `Row` in its own frame, a compile-time unit vector (z for D-H rows).
+template <class Row>
+constexpr V3 row_axis() noexcept {
+  if constexpr (Row::is_axis) {
+    return V3{Row::axis[0], Row::axis[1], Row::axis[2]};
+  } else {
+    return V3{0.0, 0.0, 1.0};
+  }
+}
+
+/// S a for a compile-time vector a (see `cmul`: zero entries of a drop their terms).
+FORCESENSE_DETAIL_INLINE inline V3 sym_mul_by_const(const Sym3& S, const V3& a) noexcept {
+  return {cmul(a.x, S.xx) + cmul(a.y, S.xy) + cmul(a.z, S.xz),
+          cmul(a.x, S.xy) + cmul(a.y, S.yy) + cmul(a.z, S.yz),
+          cmul(a.x, S.xz) + cmul(a.y, S.yz) + cmul(a.z, S.zz)};
+}
+
 /// S given in frame i of `Row`, expressed in frame i-1: `R S R^T` (six `to_parent` calls).
 template <class Row>
 FORCESENSE_DETAIL_INLINE inline Sym3 sym_to_parent(const Sym3& S, double c, double s) noexcept {
-  const V3 a0 = to_parent<Row>(V3{S.xx, S.xy, S.xz}, c, s);  // columns of A = R S
-  const V3 a1 = to_parent<Row>(V3{S.xy, S.yy, S.yz}, c, s);
-  const V3 a2 = to_parent<Row>(V3{S.xz, S.yz, S.zz}, c, s);
-  const V3 b0 = to_parent<Row>(V3{a0.x, a1.x, a2.x}, c, s);  // columns of R A^T = R S R^T
-  const V3 b1 = to_parent<Row>(V3{a0.y, a1.y, a2.y}, c, s);
-  const V3 b2 = to_parent<Row>(V3{a0.z, a1.z, a2.z}, c, s);
+  const V3 a0 = row_to_parent<Row>(V3{S.xx, S.xy, S.xz}, c, s);  // columns of A = R S
+  const V3 a1 = row_to_parent<Row>(V3{S.xy, S.yy, S.yz}, c, s);
+  const V3 a2 = row_to_parent<Row>(V3{S.xz, S.yz, S.zz}, c, s);
+  const V3 b0 = row_to_parent<Row>(V3{a0.x, a1.x, a2.x}, c, s);  // columns of R A^T = R S R^T
+  const V3 b1 = row_to_parent<Row>(V3{a0.y, a1.y, a2.y}, c, s);
+  const V3 b2 = row_to_parent<Row>(V3{a0.z, a1.z, a2.z}, c, s);
   return {b0.x, b1.y, b2.z, b0.y, b0.z, b1.z};
 }
 
@@ -128,7 +146,7 @@ FORCESENSE_DETAIL_INLINE inline BodyInertia body_to_parent(const BodyInertia& bo
                                                            const V3& p,
                                                            double c,
                                                            double s) noexcept {
-  const V3 b = to_parent<Row>(body.h, c, s);
+  const V3 b = row_to_parent<Row>(body.h, c, s);
   const Sym3 R = sym_to_parent<Row>(body.I, c, s);
   const double m = body.m;
   const V3 mp{cmul(p.x, m), cmul(p.y, m), cmul(p.z, m)};
@@ -199,37 +217,53 @@ template <class ChainT>
     if constexpr (k + 1 < n) {
       using Child = detail::LinkRow<Robot, k + 1>;
       const auto [c, sn] = detail::link_cos_sin<Robot, k + 1>(cos_theta, sin_theta);
-      body = detail::body_to_parent<Child>(body, detail::row_offset<Child>(q_data[k + 1]), c, sn);
+      body = detail::body_to_parent<Child>(body, detail::row_origin<Child>(q_data[k + 1]), c, sn);
     }
     if constexpr (detail::link_is_dynamic<Robot, k>) {
       body = body + detail::link_inertia<Robot, k>;
     }
+    using Row = detail::LinkRow<Robot, k>;
     V3 f;
     V3 h;
-    if constexpr (detail::LinkRow<Robot, k>::revolute) {
-      f = V3{-body.h.y, body.h.x, 0.0};         // z x h
-      h = V3{body.I.xz, body.I.yz, body.I.zz};  // I z
-      out[k + n * k] = h.z;
+    if constexpr (!Row::is_axis) {
+      if constexpr (Row::revolute) {
+        f = V3{-body.h.y, body.h.x, 0.0};         // z x h
+        h = V3{body.I.xz, body.I.yz, body.I.zz};  // I z
+        out[k + n * k] = h.z;
+      } else {
+        f = V3{0.0, 0.0, body.m};          // m z
+        h = V3{body.h.y, -body.h.x, 0.0};  // h x z
+        out[k + n * k] = f.z;
+      }
     } else {
-      f = V3{0.0, 0.0, body.m};          // m z
-      h = V3{body.h.y, -body.h.x, 0.0};  // h x z
-      out[k + n * k] = f.z;
+      constexpr V3 a = detail::row_axis<Row>();  // the joint axis, frame k
+      if constexpr (Row::revolute) {
+        f = detail::const_cross(a, body.h);           // a x h
+        h = detail::sym_mul_by_const(body.I, a);      // I a
+        out[k + n * k] = detail::along_axis<Row>(h);  // a . I a
+      } else {
+        f = body.m * a;                               // m a
+        h = detail::cross_const(body.h, a);           // h x a
+        out[k + n * k] = detail::along_axis<Row>(f);  // a . m a
+      }
     }
     detail::static_for_reverse<k>([&](auto jj) FORCESENSE_DETAIL_INLINE {
       constexpr std::size_t j = decltype(jj)::value;
       using Child = detail::LinkRow<Robot, j + 1>;
       const auto [c, sn] = detail::link_cos_sin<Robot, j + 1>(cos_theta, sin_theta);
-      f = detail::to_parent<Child>(f, c, sn);
-      h = detail::to_parent<Child>(h, c, sn);
+      f = detail::row_to_parent<Child>(f, c, sn);
+      h = detail::row_to_parent<Child>(h, c, sn);
       if constexpr (Child::revolute) {
-        constexpr V3 r = detail::row_offset<Child>(0.0);
+        constexpr V3 r = detail::row_origin<Child>(0.0);
         if constexpr (r.x != 0.0 || r.y != 0.0 || r.z != 0.0) {
           h += detail::const_cross(r, f);
         }
       } else {
-        h += detail::cross(detail::row_offset<Child>(q_data[j + 1]), f);
+        h += detail::cross(detail::row_origin<Child>(q_data[j + 1]), f);
       }
-      const double v = detail::LinkRow<Robot, j>::revolute ? h.z : f.z;
+      using Joint = detail::LinkRow<Robot, j>;
+      const double v =
+          Joint::revolute ? detail::along_axis<Joint>(h) : detail::along_axis<Joint>(f);
       out[j + n * k] = v;
       out[k + n * j] = v;
     });
@@ -303,19 +337,19 @@ template <class ChainT>
     using Row = detail::LinkRow<Robot, k>;
     const auto [c, sn] = detail::link_cos_sin<Robot, k>(cos_theta, sin_theta);
     if constexpr (Row::revolute) {
-      constexpr V3 r = detail::row_offset<Row>(0.0);
+      constexpr V3 r = detail::row_origin<Row>(0.0);
       if constexpr (r.x != 0.0 || r.y != 0.0 || r.z != 0.0) {
         v += detail::cross_const(w, r);
       }
     } else {
-      v += cross(w, detail::row_offset<Row>(q_data[k]));
+      v += cross(w, detail::row_origin<Row>(q_data[k]));
     }
-    v = detail::to_child<Row>(v, c, sn);
-    w = detail::to_child<Row>(w, c, sn);
+    v = detail::row_to_child<Row>(v, c, sn);
+    w = detail::row_to_child<Row>(w, c, sn);
     if constexpr (Row::revolute) {
-      w.z += qd_data[k];
+      w = detail::plus_axis<Row>(w, qd_data[k]);
     } else {
-      v.z += qd_data[k];
+      v = detail::plus_axis<Row>(v, qd_data[k]);
     }
     w_link[k] = w;
     v_link[k] = v;
@@ -335,15 +369,15 @@ template <class ChainT>
     if constexpr (k + 1 < n) {
       using Child = detail::LinkRow<Robot, k + 1>;
       const auto [c, sn] = detail::link_cos_sin<Robot, k + 1>(cos_theta, sin_theta);
-      L = detail::to_parent<Child>(L, c, sn);
-      A = detail::to_parent<Child>(A, c, sn);
+      L = detail::row_to_parent<Child>(L, c, sn);
+      A = detail::row_to_parent<Child>(A, c, sn);
       if constexpr (Child::revolute) {
-        constexpr V3 r = detail::row_offset<Child>(0.0);
+        constexpr V3 r = detail::row_origin<Child>(0.0);
         if constexpr (r.x != 0.0 || r.y != 0.0 || r.z != 0.0) {
           A += detail::const_cross(r, L);
         }
       } else {
-        A += cross(detail::row_offset<Child>(q_data[k + 1]), L);
+        A += cross(detail::row_origin<Child>(q_data[k + 1]), L);
       }
     }
     const V3& wk = w_link[k];
@@ -353,10 +387,18 @@ template <class ChainT>
       L += b.m * vk + detail::cross_const(wk, b.h);                        // m v + w x h
       A += detail::sym_mul_const(b.I, wk) + detail::const_cross(b.h, vk);  // I w + h x v
     }
-    if constexpr (detail::LinkRow<Robot, k>::revolute) {
-      result[k] = wk.y * A.x - wk.x * A.y + vk.y * L.x - vk.x * L.y;  // (w x z).A + (v x z).L
+    using Row = detail::LinkRow<Robot, k>;
+    if constexpr (!Row::is_axis) {
+      if constexpr (Row::revolute) {
+        result[k] = wk.y * A.x - wk.x * A.y + vk.y * L.x - vk.x * L.y;  // (w x z).A + (v x z).L
+      } else {
+        result[k] = wk.y * L.x - wk.x * L.y;  // (w x z) . L
+      }
+    } else if constexpr (Row::revolute) {
+      // (w x a) . A + (v x a) . L = a . (A x w + L x v)
+      result[k] = detail::along_axis<Row>(cross(A, wk) + cross(L, vk));
     } else {
-      result[k] = wk.y * L.x - wk.x * L.y;  // (w x z) . L
+      result[k] = detail::along_axis<Row>(cross(L, wk));  // (w x a) . L = a . (L x w)
     }
   });
   return true;
