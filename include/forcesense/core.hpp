@@ -1,5 +1,6 @@
 /// \file
-/// \brief Module header: units, spatial types, distribution quantiles, health of per-cycle outputs, status of setup code.
+/// \brief Module header: units, spatial types, distribution quantiles, health of per-cycle outputs,
+/// status of setup code.
 #pragma once
 
 #include <forcesense/core/health.hpp>

@@ -85,8 +85,8 @@
 #include <Eigen/QR>
 #include <Eigen/SVD>
 
-#include <forcesense/core/status.hpp>
 #include <forcesense/core/statistics.hpp>
+#include <forcesense/core/status.hpp>
 
 namespace forcesense {
 

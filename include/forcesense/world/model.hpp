@@ -75,10 +75,10 @@
 #include <Eigen/Geometry>
 
 #include <forcesense/core/spatial.hpp>
+#include <forcesense/core/statistics.hpp>
 #include <forcesense/core/status.hpp>
 #include <forcesense/world/fitting.hpp>
 #include <forcesense/world/frames.hpp>
-#include <forcesense/core/statistics.hpp>
 
 namespace forcesense {
 
