@@ -74,6 +74,11 @@ endif()
 # it, so it is built when either is on; its programs only with the examples.
 if(FORCESENSE_BUILD_TESTS OR FORCESENSE_BUILD_EXAMPLES)
   add_subdirectory(examples/hardware)
+  # The simulation and the main demo's core library: tests/sim and tests/demo link them.
+  add_subdirectory(examples/sim)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/examples/rrc_collision/CMakeLists.txt)
+    add_subdirectory(examples/rrc_collision)
+  endif()
 endif()
 if(FORCESENSE_BUILD_TESTS)
   add_subdirectory(tests)

@@ -2,8 +2,10 @@
 # forcesense (find_package), so users can copy one out as a starting point.
 file(GLOB children RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}/*")
 foreach(child IN LISTS children)
-  if(child STREQUAL "hardware" AND TARGET forcesense_hardware)
-    continue()  # added from the top-level CMakeLists (its library is needed by the tests too)
+  if((child STREQUAL "hardware" AND TARGET forcesense_hardware)
+     OR (child STREQUAL "sim" AND TARGET forcesense_sim)
+     OR (child STREQUAL "rrc_collision" AND TARGET rrc_collision))
+    continue()  # added from the top-level CMakeLists (their libraries are needed by the tests)
   endif()
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${child}/CMakeLists.txt")
     add_subdirectory(${child})

@@ -46,6 +46,14 @@ if(TARGET forcesense_hardware_tests AND TARGET forcesense_hardware_bus)
   target_link_libraries(forcesense_hardware_tests PRIVATE forcesense_hardware_bus util)
 endif()
 
+# The simulation's tests link it; the main demo's tests link its core library.
+if(TARGET forcesense_sim_tests AND TARGET forcesense_sim)
+  target_link_libraries(forcesense_sim_tests PRIVATE forcesense_sim)
+endif()
+if(TARGET forcesense_demo_tests AND TARGET rrc_collision_core)
+  target_link_libraries(forcesense_demo_tests PRIVATE rrc_collision_core)
+endif()
+
 # The one copy of the fits that the world and sensors tests link to (support/compiled_fits.hpp).
 # Not in the real-time binary: its Eigen is compiled with EIGEN_RUNTIME_NO_MALLOC, this one not.
 add_library(forcesense_test_fits STATIC support/compiled_fits.cpp)
