@@ -137,7 +137,7 @@ TEST_CASE("a settled contact changes the transmitted torque by -J^T F", "[sim][a
   sim::Reference hold;
   hold.q = q;
   sim::StepRecord r;
-  for (int k = 0; k < 3000; ++k) {  // 3 s: the 5 Hz loop has settled
+  for (int k = 0; k < 3000; ++k) {  // 3 s: the 10 Hz loop has settled
     r = arm.step(hold, push);
   }
   REQUIRE(arm.qd().norm() < 1e-9);
@@ -229,6 +229,7 @@ TEST_CASE("injected faults drop, poison, spike, freeze and saturate the stream a
   CHECK(std::isnan(out[15 - 3].counts(1)));
   CHECK(out[25 - 3].counts(2) == 1025.0);
   CHECK(out[26 - 3].counts(2) == 26.0);
+  CHECK(out[26 - 3].fault == -1);  // the spike altered one sample only
   CHECK(out[45 - 3].counts(3) == 40.0);
   CHECK(out[45 - 3].counts(2) == 45.0);
   CHECK(out[60 - 3].counts(4) == -cfg.full_scale);

@@ -12,8 +12,10 @@
 ///
 /// Controller (1 kHz, zero-order hold): computed torque from the sim's own full model,
 /// `tau = M(q) (qdd_ref + Kp e + Kd de) + h(q, qd) + f(qd)`, e = q_ref - q, with Kp = w^2,
-/// Kd = 2 zeta w (w = 2 pi 5 Hz, zeta = 1 by default): a stiff, critically damped position loop
-/// whose error stays zero in free motion and which pushes back on every contact.
+/// Kd = 2 zeta w (w = 2 pi 10 Hz, zeta = 1 by default): a stiff, critically damped position loop
+/// whose error stays zero in free motion and which pushes back on every contact. A contact force
+/// reaches the sensors through this loop: 1 - (1 + w t) exp(-w t) of J^T F after t (82 % after
+/// 50 ms, 99 % after 0.1 s); until then the links' inertia takes the rest.
 ///
 /// Integrator: semi-implicit (symplectic) Euler with a fixed step (default 1 ms):
 /// `qd_{k+1} = qd_k + dt qdd_k`, `q_{k+1} = q_k + dt qd_{k+1}`; first order, with a bounded
@@ -60,10 +62,10 @@ struct Reference {
 
 /// \brief Simulation settings.
 struct ArmConfig {
-  double dt = 1e-3;                                 ///< integration and control step [s]
-  double bandwidth = 2.0 * std::numbers::pi * 5.0;  ///< w of the position loop [rad/s]
-  double damping = 1.0;                             ///< zeta of the position loop
-  Friction friction{};                              ///< output-side joint friction
+  double dt = 1e-3;                                  ///< integration and control step [s]
+  double bandwidth = 2.0 * std::numbers::pi * 10.0;  ///< w of the position loop [rad/s]
+  double damping = 1.0;                              ///< zeta of the position loop
+  Friction friction{};                               ///< output-side joint friction
 };
 
 /// \brief What one step did (values at the start of the step, where the torque was applied).

@@ -97,7 +97,8 @@ struct Fault {
 /// \param[in] in     the clean stream
 /// \param[in] faults the faults
 /// \param[in] cfg    the sensors (for the rails)
-/// \return the faulty stream (dropped samples removed, `fault` set on affected samples)
+/// \return the faulty stream (dropped samples removed, `fault` set on the samples a fault
+///         altered)
 inline std::vector<RawSample> inject_faults(const std::vector<RawSample>& in,
                                             const std::vector<Fault>& faults,
                                             const SensorConfig& cfg) {
@@ -113,7 +114,10 @@ inline std::vector<RawSample> inject_faults(const std::vector<RawSample>& in,
       if (s.stamp < F.start_s || s.stamp >= F.end_s) {
         continue;
       }
-      s.fault = static_cast<int>(f);
+      // `fault` marks the samples the fault altered (a spike: one sample).
+      if (F.kind != FaultKind::spike || !spiked[f]) {
+        s.fault = static_cast<int>(f);
+      }
       const auto j = static_cast<Eigen::Index>(F.joint - 1);
       switch (F.kind) {
         case FaultKind::dropout:

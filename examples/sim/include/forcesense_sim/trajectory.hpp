@@ -18,12 +18,22 @@
 
 namespace forcesense::sim {
 
-/// \brief One rest-to-rest segment (a dwell when q0 == q1).
+/// \brief Shape of a segment.
+enum class SegmentKind {
+  quintic,    ///< rest to rest, minimum jerk
+  ramp_up,    ///< from rest to velocity v: qd = v (3 tau^2 - 2 tau^3), qdd zero at both ends
+  cruise,     ///< constant velocity v
+  ramp_down,  ///< from velocity v to rest: qd = v (1 - 3 tau^2 + 2 tau^3)
+};
+
+/// \brief One segment (a dwell when a quintic has q0 == q1).
 struct Segment {
-  double t0 = 0.0;                       ///< start [s]
-  double t1 = 0.0;                       ///< end [s], > t0
-  JointVector q0 = JointVector::Zero();  ///< start pose [rad]
-  JointVector q1 = JointVector::Zero();  ///< end pose [rad]
+  double t0 = 0.0;                          ///< start [s]
+  double t1 = 0.0;                          ///< end [s], > t0
+  JointVector q0 = JointVector::Zero();     ///< start pose [rad]
+  JointVector q1 = JointVector::Zero();     ///< end pose [rad]
+  SegmentKind kind = SegmentKind::quintic;  ///< shape
+  JointVector v = JointVector::Zero();      ///< cruise velocity (ramps and cruise) [rad/s]
 };
 
 /// \brief Limits of random moves.
@@ -45,8 +55,28 @@ class Trajectory {
 
   /// \brief Appends a quintic move to `q1` lasting `duration` [s] (> 0).
   void move_to(const JointVector& q1, double duration) {
-    segments_.push_back({duration_, duration_ + duration, end_, q1});
+    segments_.push_back(
+        {duration_, duration_ + duration, end_, q1, SegmentKind::quintic, JointVector::Zero()});
     duration_ += duration;
+    end_ = q1;
+  }
+
+  /// \brief Appends a constant-speed sweep to `q1`: a smooth ramp up over `ramp_time`, a cruise at
+  /// `speed` (of the joint that moves most) and a ramp down; the ramps cover speed * ramp_time / 2
+  /// each, so `q1` must be farther than speed * ramp_time away.
+  void sweep_to(const JointVector& q1, double speed, double ramp_time) {
+    const JointVector dq = q1 - end_;
+    const double d = dq.cwiseAbs().maxCoeff();
+    const JointVector v = speed * dq / d;
+    const double T = ramp_time;
+    const JointVector a = end_ + 0.5 * T * v;
+    const JointVector b = q1 - 0.5 * T * v;
+    const double cruise = (d - speed * T) / speed;
+    segments_.push_back({duration_, duration_ + T, end_, a, SegmentKind::ramp_up, v});
+    segments_.push_back({duration_ + T, duration_ + T + cruise, a, b, SegmentKind::cruise, v});
+    segments_.push_back(
+        {duration_ + T + cruise, duration_ + 2.0 * T + cruise, b, q1, SegmentKind::ramp_down, v});
+    duration_ += 2.0 * T + cruise;
     end_ = q1;
   }
 
@@ -97,10 +127,30 @@ class Trajectory {
     const double p = t3 * (10.0 - 15.0 * tau + 6.0 * t2);
     const double v = 30.0 * t2 * (1.0 - 2.0 * tau + t2) / T;
     const double a = 60.0 * tau * (1.0 - 3.0 * tau + 2.0 * t2) / (T * T);
-    const JointVector dq = s.q1 - s.q0;
-    r.q = s.q0 + p * dq;
-    r.qd = v * dq;
-    r.qdd = a * dq;
+    switch (s.kind) {
+      case SegmentKind::quintic: {
+        const JointVector dq = s.q1 - s.q0;
+        r.q = s.q0 + p * dq;
+        r.qd = v * dq;
+        r.qdd = a * dq;
+        break;
+      }
+      case SegmentKind::cruise:
+        r.q = s.q0 + (t - s.t0) * s.v;
+        r.qd = s.v;
+        r.qdd.setZero();
+        break;
+      case SegmentKind::ramp_up:
+        r.q = s.q0 + T * (t3 - 0.5 * t2 * t2) * s.v;
+        r.qd = (3.0 * t2 - 2.0 * t3) * s.v;
+        r.qdd = 6.0 * tau * (1.0 - tau) / T * s.v;
+        break;
+      case SegmentKind::ramp_down:
+        r.q = s.q0 + T * (tau - t3 + 0.5 * t2 * t2) * s.v;
+        r.qd = (1.0 - 3.0 * t2 + 2.0 * t3) * s.v;
+        r.qdd = -6.0 * tau * (1.0 - tau) / T * s.v;
+        break;
+    }
     return r;
   }
 

@@ -1,0 +1,456 @@
+// The demonstration's steps (see demo.hpp and the README of the program's --help).
+#include "demo.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include <forcesense/chain/dynamics.hpp>
+#include <forcesense/core/units.hpp>
+#include <forcesense/isolation/external.hpp>
+#include <forcesense/sensors/joint_torque_array.hpp>
+#include <forcesense/signal/filters.hpp>
+
+namespace rrc_demo {
+
+namespace fs = forcesense;
+using Arm = sim::ModelArm;
+using State = fs::ChainState<Arm>;
+using Sensors = fs::JointTorqueSensors<Arm>;
+
+namespace {
+
+constexpr double inf = std::numeric_limits<double>::infinity();
+constexpr int monitored = 6;  // joints 1..6; joint 7 is neither calibrated nor monitored
+
+JointVector deg(double a, double b, double c, double d, double e, double f, double g) {
+  JointVector q;
+  q << a, b, c, d, e, f, g;
+  return q * fs::units::degree;
+}
+
+// The thesis' calibration configurations (rrc_collision_demo.md).
+const JointVector q_odd = deg(-90, 90, 0, -90, 0, -90, 0);  // joints 1, 3, 5
+const JointVector q_even = deg(0, 90, 0, -90, 0, 0, 0);     // joints 2, 4, 6
+
+// The bottle: on link 6, 4.8 in from joint 6's axis along y6 (our reading of "4.8 inches from
+// joint 6"); 1 kg of water; the empty bottle's mass is assumed (it cancels).
+constexpr int bottle_body = 6;
+const fs::Vector3 bottle_point(0.0, fs::units::from_in(4.8), 0.0);
+constexpr double water_kg = 1.0;
+constexpr double bottle_kg = 0.045;
+
+void report(const Options& o, const std::string& step, double fraction) {
+  if (o.progress) {
+    o.progress(step, fraction);
+  }
+}
+
+std::vector<sim::PointForce> hanging(double mass) {
+  return {{bottle_body, bottle_point, mass * Arm::gravity_base()}};
+}
+
+JointVector gravity_model(const JointVector& q) {
+  State s;
+  JointVector tau = JointVector::Constant(std::numeric_limits<double>::quiet_NaN());
+  if (s.update(q)) {
+    (void)fs::gravity_torques(s, tau);
+  }
+  return tau;
+}
+
+JointVector mean_of(const std::vector<JointVector>& v) {
+  JointVector m = JointVector::Zero();
+  for (const auto& x : v) {
+    m += x;
+  }
+  return m / static_cast<double>(v.size());
+}
+
+// ---- step 1: calibration --------------------------------------------------------------------
+
+struct Sweep {
+  std::vector<JointVector> q[2];  // cruise samples, forward and backward
+  std::vector<JointVector> counts[2];
+};
+
+// One joint swept at constant speed from `from` to `to` and back, the others at q0; only the
+// cruise samples (commanded acceleration zero) are kept, so that inertia does not enter and the
+// friction is a constant of opposite sign in the two directions.
+Sweep sweep_joint(
+    int joint, const JointVector& q0, double from, double to, double speed, sim::Random& rng) {
+  JointVector a = q0;
+  JointVector b = q0;
+  a(joint - 1) = from;
+  b(joint - 1) = to;
+  sim::Trajectory traj(a);
+  traj.dwell(0.5);
+  traj.sweep_to(b, speed, 0.25);
+  const double turn = traj.duration();
+  traj.dwell(0.5);
+  traj.sweep_to(a, speed, 0.25);
+  const auto log = sim::simulate(traj, {}, {}, sim::RunConfig{}, rng);
+  Sweep s;
+  for (const auto& x : log) {
+    if (x.qd_ref.cwiseAbs().maxCoeff() == 0.0 || x.qdd_ref.cwiseAbs().maxCoeff() != 0.0) {
+      continue;
+    }
+    const int dir = x.stamp < turn ? 0 : 1;
+    s.q[dir].push_back(x.q);
+    s.counts[dir].push_back(x.counts);
+  }
+  return s;
+}
+
+void calibrate(const Options& o, sim::Random& rng, Result& res) {
+  const sim::SensorConfig sensor;
+  res.calibration.resize(7);
+  for (int j = 1; j <= 7; ++j) {
+    CalibrationRow& r = res.calibration[static_cast<std::size_t>(j - 1)];
+    r.joint = j;
+    r.gain_true = sensor.gain(j - 1);
+    r.offset_true = sensor.offset(j - 1);
+    r.offset_method = "none";
+  }
+  // Gains: the hanging bottle, empty then full, in the two published configurations.
+  for (const bool odd : {true, false}) {
+    const JointVector& q = odd ? q_odd : q_even;
+    const auto empty_load = hanging(bottle_kg);
+    const auto full_load = hanging(bottle_kg + water_kg);
+    const auto before = sim::readings_at_rest(q, empty_load, sensor, o.rest_samples, rng);
+    const auto loaded = sim::readings_at_rest(q, full_load, sensor, o.rest_samples, rng);
+    State s;
+    (void)s.update(q);
+    const auto gains = fs::gain_from_known_load(
+        s, fs::KnownLoad{bottle_body, bottle_point, water_kg}, before, loaded,
+        odd ? std::vector<int>{1, 3, 5} : std::vector<int>{2, 4, 6});
+    if (!gains) {
+      for (int j : odd ? std::vector<int>{1, 3, 5} : std::vector<int>{2, 4, 6}) {
+        res.calibration[static_cast<std::size_t>(j - 1)].message += gains.error().what() + " ";
+      }
+      continue;
+    }
+    for (const auto& g : *gains) {
+      CalibrationRow& r = res.calibration[static_cast<std::size_t>(g.joint - 1)];
+      r.gain_est = g.gain;
+      r.gain_rel_std = g.relative_uncertainty;
+      r.gain_trusted = g.trusted;
+      if (!g.trusted) {
+        r.message += g.message + " ";
+      }
+    }
+    report(o, "calibration: known-load gains", odd ? 0.2 : 0.4);
+  }
+  // Joint 7 keeps the table's placeholder (not calibrated, as in the thesis).
+  res.used.gain = sensor.gain;
+  res.used.offset = sensor.offset;
+  for (int j = 1; j <= monitored; ++j) {
+    res.used.gain(j - 1) = res.calibration[static_cast<std::size_t>(j - 1)].gain_est;
+  }
+  res.used.offset(6) = 0.0;
+  // Offsets: joints 1, 3, 5 turn fully (full-turn sinusoid); 2, 4, 6 cannot (extremum + 90 deg).
+  std::vector<JointVector> all_q;
+  std::vector<JointVector> all_counts;
+  const double lim = fs::units::from_deg(179.0);
+  const double lim_partial = fs::units::from_deg(118.0);
+  for (int j = 1; j <= monitored; ++j) {
+    CalibrationRow& r = res.calibration[static_cast<std::size_t>(j - 1)];
+    const bool full = j % 2 == 1;
+    const JointVector& q0 = full ? q_odd : q_even;
+    const double span = full ? lim : lim_partial;
+    const Sweep sw = sweep_joint(j, q0, -span, span, o.sweep_speed, rng);
+    r.offset_method = full ? "full turn" : "partial range";
+    double off[2] = {0.0, 0.0};
+    double sd[2] = {0.0, 0.0};
+    bool ok[2] = {false, false};
+    bool have = true;
+    for (int d = 0; d < 2; ++d) {
+      auto fit = full ? fs::offset_from_full_sweep(sw.q[d], sw.counts[d], j, r.gain_est)
+                      : fs::offset_from_extremum(sw.q[d], sw.counts[d], j, r.gain_est);
+      if (!fit) {
+        r.message += std::string(d == 0 ? "forward: " : "backward: ") + fit.error().what() + " ";
+        have = false;
+        continue;
+      }
+      off[d] = fit->offset;
+      sd[d] = fit->offset_std;
+      ok[d] = fit->trusted;
+      if (!fit->trusted) {
+        r.message += std::string(d == 0 ? "forward: " : "backward: ") + fit->message + " ";
+      }
+      all_q.insert(all_q.end(), sw.q[d].begin(), sw.q[d].end());
+      all_counts.insert(all_counts.end(), sw.counts[d].begin(), sw.counts[d].end());
+    }
+    if (have) {
+      // Friction adds +f in one direction and -f in the other: the mean cancels it.
+      r.offset_est = 0.5 * (off[0] + off[1]);
+      r.offset_std = 0.5 * std::hypot(sd[0], sd[1]);
+      r.offset_trusted = ok[0] && ok[1];
+      r.friction_est = 0.5 * std::abs(off[0] - off[1]);
+      res.used.offset(j - 1) = r.offset_est;
+    }
+    report(o, "calibration: offset sweeps", 0.4 + 0.5 * j / monitored);
+  }
+  // The joint least-squares method over the same sweeps (both directions), no known mass.
+  Calibration prior;
+  prior.gain = sensor.gain;
+  prior.offset = res.used.offset;
+  const auto ls = fs::fit_joint_gains_offsets(Arm{}, all_q, all_counts, fs::Payload{}, {}, prior);
+  if (ls) {
+    for (int j = 1; j <= 7; ++j) {
+      CalibrationRow& r = res.calibration[static_cast<std::size_t>(j - 1)];
+      const auto& f = ls->joints[static_cast<std::size_t>(j - 1)];
+      r.ls_gain = f.gain;
+      r.ls_offset = f.offset;
+      r.ls_trusted = f.trusted;
+    }
+  }
+  report(o, "calibration", 1.0);
+}
+
+// ---- step 2: the model ----------------------------------------------------------------------
+
+void check_model(const Options& o, sim::Random& rng, Result& res) {
+  const sim::SensorConfig sensor;
+  for (const bool odd : {true, false}) {
+    ModelCheck m;
+    m.name = odd ? "joints 1, 3, 5 configuration" : "joints 2, 4, 6 configuration";
+    m.q = odd ? q_odd : q_even;
+    m.model = gravity_model(m.q);
+    const auto readings =
+        sim::readings_at_rest(m.q, {}, sensor, std::max(50, o.rest_samples / 30), rng);
+    m.measured = res.used.torque(mean_of(readings));
+    res.model_check.push_back(m);
+  }
+}
+
+sim::Trajectory free_motion(sim::Random& rng, int moves) {
+  sim::Trajectory traj(deg(0, 60, 0, -60, 0, 30, 0));
+  traj.dwell(1.0);
+  traj.add_random_moves(rng, moves, {});
+  return traj;
+}
+
+ResidualStats residual_stats(const std::vector<sim::RawSample>& log, const Calibration& cal) {
+  ResidualStats st;
+  double amax = 0.0;
+  for (const auto& x : log) {
+    amax = std::max(amax, x.qdd_ref.cwiseAbs().maxCoeff());
+  }
+  JointVector sq = JointVector::Zero();
+  for (const auto& x : log) {
+    const JointVector r = (cal.torque(x.counts) - gravity_model(x.q)).cwiseAbs();
+    sq += r.cwiseProduct(r);
+    const bool rest = x.qd_ref.cwiseAbs().maxCoeff() == 0.0;
+    const bool acc = x.qdd_ref.cwiseAbs().maxCoeff() > 0.25 * amax;
+    JointVector& bin = rest ? st.rest : (acc ? st.accelerating : st.cruise);
+    bin = bin.cwiseMax(r);
+  }
+  st.rms = (sq / static_cast<double>(log.size())).cwiseSqrt();
+  st.duration_s = log.empty() ? 0.0 : log.back().stamp - log.front().stamp;
+  return st;
+}
+
+// ---- step 6: faults ------------------------------------------------------------------------
+
+std::vector<sim::Fault> random_faults(sim::Random& rng, double t0, double t1, int n) {
+  std::vector<sim::Fault> out;
+  const double slot = (t1 - t0) / n;
+  for (int k = 0; k < n; ++k) {
+    sim::Fault f;
+    f.kind = static_cast<sim::FaultKind>(k % 5);
+    f.start_s = t0 + slot * k + rng.uniform(0.2, 0.4) * slot;
+    f.end_s = f.start_s + rng.uniform(1.0, 2.0);
+    f.joint = rng.integer(1, monitored);
+    // A spike beyond anything the joint can carry (>= 2000 counts, some 300 N m); the sign of a
+    // saturation.
+    f.value = (rng.uniform() < 0.5 ? -1.0 : 1.0) *
+              (f.kind == sim::FaultKind::spike ? rng.uniform(2000.0, 6000.0) : 1.0);
+    out.push_back(f);
+  }
+  return out;
+}
+
+}  // namespace
+
+// ---- the detector loop ----------------------------------------------------------------------
+
+MonitorRun monitor(const std::vector<sim::RawSample>& stream,
+                   const Calibration& cal,
+                   const Config& config,
+                   bool dynamic,
+                   std::size_t faults,
+                   bool keep_log) {
+  MonitorRun out;
+  out.ok_on_faulty.assign(faults, 0);
+  const Sensors sensors;
+  State state;
+  const fs::Payload payload{};
+  const JointVector bias = JointVector::Zero();
+  auto detector = fs::CollisionDetector<Sensors>::make(config);
+  auto guard = fs::StaleGuard::make({0, 0.05});
+  if (!detector || !guard) {
+    return out;
+  }
+  const sim::SensorConfig rails;
+  // A channel repeating exactly the same count for 20 samples (0.4 s) is stuck: with the noise
+  // of these sensors (0.7 counts) two successive readings agree about 4 times in 10, twenty in
+  // a row about once in 10^8 samples per joint.
+  constexpr int stuck_after = 20;
+  std::array<int, 7> same{};
+  JointVector last = JointVector::Constant(std::numeric_limits<double>::quiet_NaN());
+  std::vector<int> block_faults;  // faults that touched the samples of the current data point
+  // The loop runs every 20 ms whether or not a sample arrived: when none did, the watchdog
+  // (`is_stale`, 50 ms: two and a half periods) stops the arm.
+  constexpr double period = 0.02;
+  double last_stamp = stream.empty() ? 0.0 : stream.front().stamp;
+  for (const auto& x : stream) {
+    for (double tick = last_stamp + period; tick < x.stamp - 0.5 * period; tick += period) {
+      if (guard->is_stale(tick)) {
+        out.stops_s.push_back(tick);
+        out.stop_verdicts.push_back(static_cast<int>(fs::Verdict::sensor_fault));
+        detector->reset();  // no data: the next verdict needs a whole new block
+      }
+    }
+    last_stamp = x.stamp;
+    fs::SensorSample<JointVector> sample;
+    sample.stamp = x.stamp;
+    sample.sequence = x.sequence;
+    if (!guard->check(x.sequence, x.stamp).ok()) {
+      sample.status.set(fs::HealthFlag::stale);
+    }
+    for (int i = 0; i < monitored; ++i) {
+      if (std::abs(x.counts(i)) >= rails.full_scale) {
+        sample.status.set(fs::HealthFlag::saturated, i);
+      }
+      same[static_cast<std::size_t>(i)] =
+          x.counts(i) == last(i) ? same[static_cast<std::size_t>(i)] + 1 : 1;
+      if (same[static_cast<std::size_t>(i)] >= stuck_after) {
+        sample.status.set(fs::HealthFlag::device_fault, i);
+      }
+    }
+    last = x.counts;
+    sample.value = cal.torque(x.counts);
+    const bool q_ok = state.update(x.q);
+    auto ext = fs::isolate(sensors, state, sample, payload, bias);
+    JointVector model = sensors.internal(state, payload);
+    if (dynamic && q_ok && ext.ok()) {
+      JointVector full;
+      if (fs::inverse_dynamics(state, x.qd_ref, x.qdd_ref, Arm::gravity_base(), payload, full)) {
+        ext.value -= full - model;
+        model = full;
+      }
+    }
+    const auto d = detector->update(sensors, state, ext, x.stamp, payload, x.qd_ref, x.qdd_ref);
+    if (x.fault >= 0 &&
+        std::find(block_faults.begin(), block_faults.end(), x.fault) == block_faults.end()) {
+      block_faults.push_back(x.fault);
+    }
+    if (d.fresh && d.verdict == fs::Verdict::ok) {
+      for (int f : block_faults) {
+        ++out.ok_on_faulty[static_cast<std::size_t>(f)];
+      }
+    }
+    if (d.fresh) {
+      block_faults.clear();
+    }
+    const bool warming = d.health.has(fs::HealthFlag::warming_up) &&
+                         d.health.bits == static_cast<std::uint32_t>(fs::HealthFlag::warming_up);
+    if (d.stop() && !warming) {
+      out.stops_s.push_back(d.latest);
+      out.stop_verdicts.push_back(static_cast<int>(d.verdict));
+    }
+    if (keep_log) {
+      LogRow row;
+      row.t = x.stamp;
+      row.q = x.q;
+      row.measured = sample.value;
+      row.model = model;
+      const double v = x.qd_ref.cwiseAbs().maxCoeff();
+      const double a = x.qdd_ref.cwiseAbs().maxCoeff();
+      row.band = config.threshold + v * config.velocity_gain + a * config.acceleration_gain;
+      row.collision = x.collision;
+      row.verdict = static_cast<int>(d.verdict);
+      out.log.push_back(row);
+    }
+    if (d.verdict == fs::Verdict::collision) {
+      out.alarms_s.push_back(d.latest);
+      detector->reset();  // re-arm: the run goes on to count every detection
+    }
+  }
+  return out;
+}
+
+// ---- the whole demonstration ----------------------------------------------------------------
+
+Result run(const Options& o) {
+  const auto t_start = std::chrono::steady_clock::now();
+  Result res;
+  res.seed = o.seed;
+  sim::Random master(o.seed);
+  sim::Random rng_cal(master.fork());
+  sim::Random rng_model(master.fork());
+  sim::Random rng_free(master.fork());
+  sim::Random rng_check(master.fork());
+  sim::Random rng_collide(master.fork());
+  sim::Random rng_fault(master.fork());
+
+  calibrate(o, rng_cal, res);
+  check_model(o, rng_model, res);
+
+  for (int i = 0; i < 6; ++i) {
+    res.thresholds_thesis(i) =
+        fs::units::from_inlbf(sim::table_6_4[static_cast<std::size_t>(i)][1]);
+  }
+  res.thresholds_thesis(6) = inf;
+
+  // Free motion: the residual of the quasi-static model.
+  report(o, "free motion", 0.0);
+  const sim::Trajectory free_traj = free_motion(rng_free, o.free_moves);
+  const auto free_log = sim::simulate(free_traj, {}, {}, sim::RunConfig{}, rng_free,
+                                      [&](double f) { report(o, "free motion", f); });
+  res.free_motion = residual_stats(free_log, res.used);
+  res.thresholds = res.thresholds_thesis;
+
+  // Fault run: faults injected while the arm moves.
+  report(o, "fault run", 0.0);
+  {
+    sim::Trajectory traj(deg(0, 60, 0, -60, 0, 30, 0));
+    traj.dwell(1.0);
+    sim::MoveOptions moving;
+    moving.dwell_min = 0.1;
+    moving.dwell_max = 0.3;
+    traj.add_random_moves(rng_fault, o.fault_moves, moving);
+    const auto clean = sim::simulate(traj, {}, {}, sim::RunConfig{}, rng_fault,
+                                     [&](double f) { report(o, "fault run", f); });
+    const auto faults =
+        random_faults(rng_fault, 2.0, traj.duration() - 3.0, std::max(5, o.fault_moves));
+    const auto stream = sim::inject_faults(clean, faults, sim::SensorConfig{});
+    Config cfg;
+    cfg.threshold = res.thresholds;
+    cfg.average = 10;
+    const MonitorRun m = monitor(stream, res.used, cfg, false, faults.size(), false);
+    for (std::size_t f = 0; f < faults.size(); ++f) {
+      FaultOutcome fo;
+      fo.fault = faults[f];
+      fo.ok_on_faulty = m.ok_on_faulty[f];
+      for (std::size_t k = 0; k < m.stops_s.size(); ++k) {
+        if (m.stops_s[k] >= faults[f].start_s && m.stops_s[k] <= faults[f].end_s + 0.5) {
+          fo.stopped = true;
+          fo.latency_s = m.stops_s[k] - faults[f].start_s;
+          fo.verdict = std::string(fs::to_string(static_cast<fs::Verdict>(m.stop_verdicts[k])));
+          break;
+        }
+      }
+      res.faults.push_back(fo);
+    }
+  }
+  report(o, "fault run", 1.0);
+  res.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return res;
+}
+
+}  // namespace rrc_demo

@@ -1,0 +1,156 @@
+// The thesis' collision-detection demonstration on the simulated RRC K1207i, as a library the
+// program (main.cpp) and the tests (tests/demo) call: calibration, model validation, thresholds,
+// collision run, detectability and fault run, each returning what it found.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <forcesense/safety/collision.hpp>
+#include <forcesense/sensors/calibration.hpp>
+
+#include "forcesense_sim/scenario.hpp"
+#include "forcesense_sim/sensor.hpp"
+
+namespace rrc_demo {
+
+namespace sim = forcesense::sim;
+using JointVector = sim::JointVector;
+using Calibration = forcesense::JointTorqueCalibration<7>;
+using Config = forcesense::CollisionConfig<JointVector>;
+
+/// Sizes of the scenario; the defaults are the program's, the tests use smaller ones.
+struct Options {
+  std::uint64_t seed = 1;    ///< every random number derives from it
+  int rest_samples = 15000;  ///< samples per known-load reading (300 s at 50 Hz)
+  double sweep_speed = 0.2;  ///< offset sweeps [rad/s]
+  int free_moves = 24;       ///< moves of the threshold-tuning free motion
+  int check_moves = 24;      ///< moves of the independent free-motion check
+  int collision_moves = 60;  ///< moves of the collision run
+  int fault_moves = 16;      ///< moves of the fault run
+  std::function<void(const std::string&, double)> progress;  ///< step name, fraction done
+};
+
+/// Step 1, one joint.
+struct CalibrationRow {
+  int joint = 0;                ///< 1..7
+  double gain_true = 0.0;       ///< [N m per count]
+  double gain_est = 0.0;        ///< known-load gain [N m per count]
+  double gain_rel_std = 0.0;    ///< its 1 sigma, relative
+  bool gain_trusted = false;    ///< the library's verdict
+  double offset_true = 0.0;     ///< [N m]
+  double offset_est = 0.0;      ///< sweep offset, mean of both directions [N m]
+  double offset_std = 0.0;      ///< its 1 sigma [N m]
+  bool offset_trusted = false;  ///< both directions trusted
+  double friction_est = 0.0;    ///< half the difference of the two directions [N m]
+  std::string offset_method;    ///< "full turn", "partial range" or "none"
+  double ls_gain = 0.0;         ///< joint least-squares fit [N m per count]
+  double ls_offset = 0.0;       ///< [N m]
+  bool ls_trusted = false;      ///< the library's verdict
+  std::string message;          ///< why something is not trusted
+
+  [[nodiscard]] bool trusted() const { return gain_trusted && offset_trusted; }
+};
+
+/// Step 2: the model in one calibration configuration.
+struct ModelCheck {
+  std::string name;                            ///< which configuration
+  JointVector q = JointVector::Zero();         ///< [rad]
+  JointVector model = JointVector::Zero();     ///< gravity model [N m]
+  JointVector measured = JointVector::Zero();  ///< calibrated mean reading at rest [N m]
+};
+
+/// Largest |measured - modelled| of a free motion per joint, split by what the arm was doing.
+struct ResidualStats {
+  JointVector rest = JointVector::Zero();          ///< commanded at rest [N m]
+  JointVector cruise = JointVector::Zero();        ///< moving, |qdd| below a quarter of its peak
+  JointVector accelerating = JointVector::Zero();  ///< |qdd| above a quarter of its peak
+  JointVector rms = JointVector::Zero();           ///< over the whole motion
+  double duration_s = 0.0;                         ///< of the motion
+};
+
+/// One detector's result on the collision run.
+struct Missed {
+  int event = 0;                ///< index of the true collision
+  int body = 0;                 ///< link
+  double force_n = 0.0;         ///< magnitude
+  double duration_s = 0.0;      ///< how long it pushed
+  double undetectable_n = 0.0;  ///< largest undetected force for its point and direction
+  bool moving = false;          ///< the arm was commanded to move at the onset
+  std::string reason;           ///< why it was missed
+};
+
+struct DetectorOutcome {
+  std::string name;            ///< which detector
+  std::string why;             ///< what it is
+  Config config;               ///< its configuration
+  int injected = 0;            ///< true collisions
+  int detected = 0;            ///< of them, detected
+  int eligible = 0;            ///< long and strong enough to be promised (see the test)
+  int eligible_detected = 0;   ///< of them, detected
+  std::vector<Missed> missed;  ///< the others
+  int false_alarms = 0;        ///< alarms outside every collision
+  double false_alarms_per_minute = 0.0;
+  double latency_median_s = 0.0;  ///< onset to alarm
+  double latency_max_s = 0.0;
+  std::vector<double> alarms_s;  ///< alarm times
+};
+
+/// Step 6: one injected fault.
+struct FaultOutcome {
+  sim::Fault fault;        ///< what was injected
+  bool stopped = false;    ///< a stop verdict followed within the fault (+ 0.5 s)
+  double latency_s = 0.0;  ///< fault start to the first stop
+  std::string verdict;     ///< the stop's verdict
+  int ok_on_faulty = 0;    ///< fresh "ok" verdicts computed from faulty samples
+};
+
+/// One logged 50 Hz sample for the plots and CSV files.
+struct LogRow {
+  double t = 0.0;
+  JointVector q = JointVector::Zero();
+  JointVector measured = JointVector::Zero();  ///< calibrated [N m]
+  JointVector model = JointVector::Zero();     ///< the detector's internal model [N m]
+  JointVector band = JointVector::Zero();      ///< the detector's band at that moment [N m]
+  int collision = -1;                          ///< true collision index or -1
+  int verdict = 0;                             ///< forcesense::Verdict as int
+};
+
+struct Result {
+  std::uint64_t seed = 0;
+  std::vector<CalibrationRow> calibration;
+  Calibration used;  ///< the calibration the later steps use (known-load gains, sweep offsets)
+  std::vector<ModelCheck> model_check;
+  ResidualStats free_motion;
+  JointVector thresholds_thesis = JointVector::Zero();  ///< Table 6-4 [N m], joint 7 +Inf
+  JointVector thresholds = JointVector::Zero();         ///< the thesis' detector's [N m]
+  std::vector<DetectorOutcome> detectors;               ///< thesis first, then the best
+  std::vector<sim::Collision> collisions;
+  std::vector<FaultOutcome> faults;
+  std::vector<LogRow> collision_log;  ///< the thesis detector on the collision run
+  double wall_time_s = 0.0;
+};
+
+/// The whole demonstration.
+Result run(const Options& options);
+
+/// The collision detector loop over a sample stream (guards, calibration, isolation, bands).
+/// `dynamic` subtracts the library's rigid-body model (point masses, commanded qd, qdd) as well.
+struct MonitorRun {
+  std::vector<double> alarms_s;    ///< collision latches (the detector is re-armed)
+  std::vector<double> stops_s;     ///< every stop verdict (collision or sensor fault)
+  std::vector<int> stop_verdicts;  ///< their verdicts
+  std::vector<int> ok_on_faulty;   ///< per fault index: fresh ok verdicts on faulty data
+  std::vector<LogRow> log;         ///< per sample (when asked)
+};
+
+MonitorRun monitor(const std::vector<sim::RawSample>& stream,
+                   const Calibration& cal,
+                   const Config& config,
+                   bool dynamic,
+                   std::size_t faults,
+                   bool keep_log);
+
+}  // namespace rrc_demo
