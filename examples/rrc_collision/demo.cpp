@@ -10,6 +10,9 @@
 #include <forcesense/chain/dynamics.hpp>
 #include <forcesense/core/units.hpp>
 #include <forcesense/isolation/external.hpp>
+#include <forcesense/safety/metrics.hpp>
+#include <forcesense/safety/sensitivity.hpp>
+#include <forcesense/safety/tuning.hpp>
 #include <forcesense/sensors/joint_torque_array.hpp>
 #include <forcesense/signal/filters.hpp>
 
@@ -273,6 +276,211 @@ std::vector<sim::Fault> random_faults(sim::Random& rng, double t0, double t1, in
   return out;
 }
 
+// ---- step 3: thresholds -------------------------------------------------------------------
+
+constexpr int block = 10;  // the thesis' averaging: 10 samples per data point
+
+// The detector's data points of a free-motion log: mean residual of 10 samples (joint 7 +Inf:
+// not monitored), with the largest commanded |qd| and |qdd| of each.
+struct Blocks {
+  std::vector<JointVector> r;
+  std::vector<double> speed;
+  std::vector<double> accel;
+};
+
+Blocks data_points(const std::vector<sim::RawSample>& log, const Calibration& cal, bool dynamic) {
+  Blocks b;
+  State s;
+  JointVector sum = JointVector::Zero();
+  double v = 0.0;
+  double a = 0.0;
+  int n = 0;
+  for (const auto& x : log) {
+    JointVector model;
+    if (!s.update(x.q) ||
+        !(dynamic ? fs::inverse_dynamics(s, x.qd_ref, x.qdd_ref, Arm::gravity_base(), fs::Payload{},
+                                         model)
+                  : fs::gravity_torques(s, model))) {
+      continue;
+    }
+    sum += cal.torque(x.counts) - model;
+    v = std::max(v, x.qd_ref.cwiseAbs().maxCoeff());
+    a = std::max(a, x.qdd_ref.cwiseAbs().maxCoeff());
+    if (++n == block) {
+      JointVector r = sum / static_cast<double>(block);
+      r(6) = inf;
+      b.r.push_back(r);
+      b.speed.push_back(v);
+      b.accel.push_back(a);
+      sum.setZero();
+      v = 0.0;
+      a = 0.0;
+      n = 0;
+    }
+  }
+  return b;
+}
+
+Config thesis_config(const JointVector& thresholds) {
+  Config c;
+  c.threshold = thresholds;
+  c.average = block;
+  return c;
+}
+
+// ---- step 4: collisions --------------------------------------------------------------------
+
+JointVector band_over(const Config& c,
+                      const std::vector<sim::RawSample>& log,
+                      double t0,
+                      double t1) {
+  double v = 0.0;
+  double a = 0.0;
+  for (const auto& x : log) {
+    if (x.stamp >= t0 - 0.2 && x.stamp <= t1) {
+      v = std::max(v, x.qd_ref.cwiseAbs().maxCoeff());
+      a = std::max(a, x.qdd_ref.cwiseAbs().maxCoeff());
+    }
+  }
+  return c.threshold + v * c.velocity_gain + a * c.acceleration_gain;
+}
+
+const sim::RawSample& sample_at(const std::vector<sim::RawSample>& log, double t) {
+  auto it = std::lower_bound(log.begin(), log.end(), t,
+                             [](const sim::RawSample& x, double v) { return x.stamp < v; });
+  return it == log.end() ? log.back() : *it;
+}
+
+// A collision the detector is promised to see: longer than two data points plus the position
+// loop's rise time (so a whole data point of the full contact lies inside it, whatever the
+// blocks' alignment), and stronger than the largest force that might go undetected for its
+// point and direction with the band of that time (thesis factor 2).
+constexpr double promise_duration = 0.05 + 2.0 * block * 0.02;
+
+DetectorOutcome evaluate(const std::string& name,
+                         const std::string& why,
+                         const Config& cfg,
+                         const MonitorRun& m,
+                         const std::vector<sim::Collision>& truth,
+                         const std::vector<sim::RawSample>& log) {
+  DetectorOutcome d;
+  d.name = name;
+  d.why = why;
+  d.config = cfg;
+  d.alarms_s = m.alarms_s;
+  std::vector<fs::TruthEvent> events;
+  for (const auto& c : truth) {
+    events.push_back({c.start_s, c.end_s, c.body, c.point, c.force});
+  }
+  const double grace = 0.25;  // a data point's averaging (0.2 s) plus a sample
+  const auto metrics = fs::evaluate_detections(events, m.alarms_s, log.front().stamp,
+                                               log.back().stamp + 0.02, grace);
+  d.injected = static_cast<int>(truth.size());
+  if (!metrics) {
+    d.why += " (metrics refused: " + metrics.error().what() + ")";
+    return d;
+  }
+  d.detected = static_cast<int>(metrics->detected);
+  d.false_alarms = static_cast<int>(metrics->false_alarms);
+  d.false_alarms_per_minute = metrics->false_alarms_per_minute;
+  d.latency_median_s = metrics->latency_median_s;
+  d.latency_max_s = metrics->latency_max_s;
+  const Sensors sensors;
+  std::vector<bool> missed(truth.size(), false);
+  for (const auto& mi : metrics->missed) {
+    missed[mi.event] = true;
+  }
+  for (std::size_t e = 0; e < truth.size(); ++e) {
+    const auto& c = truth[e];
+    State s;
+    const sim::RawSample& at = sample_at(log, c.start_s);
+    (void)s.update(at.q);
+    const double f = c.force.norm();
+    const auto und = fs::undetected_force_along(
+        sensors, s, c.body, c.point, band_over(cfg, log, c.start_s, c.end_s), c.force / f, 2.0);
+    const bool eligible =
+        c.end_s - c.start_s >= promise_duration && und.detectable && f > und.force_n;
+    d.eligible += eligible ? 1 : 0;
+    d.eligible_detected += eligible && !missed[e] ? 1 : 0;
+    if (missed[e]) {
+      Missed mi;
+      mi.event = static_cast<int>(e);
+      mi.body = c.body;
+      mi.force_n = f;
+      mi.duration_s = c.end_s - c.start_s;
+      mi.undetectable_n = und.force_n;
+      mi.moving = at.qd_ref.cwiseAbs().maxCoeff() > 0.0;
+      for (const auto& x : metrics->missed) {
+        if (x.event == e) {
+          mi.reason = x.reason;
+        }
+      }
+      if (f <= und.force_n) {
+        mi.reason = "below the largest undetected force for its point and direction (" +
+                    std::to_string(static_cast<int>(std::lround(und.force_n))) + " N); " +
+                    mi.reason;
+      } else if (c.end_s - c.start_s < promise_duration) {
+        mi.reason = "shorter than two data points; " + mi.reason;
+      }
+      d.missed.push_back(mi);
+    }
+  }
+  return d;
+}
+
+// ---- step 5: detectability -----------------------------------------------------------------
+
+void detectability(const std::vector<sim::RawSample>& log,
+                   const JointVector& thr,
+                   const JointVector& table,
+                   Detectability& out) {
+  const Sensors sensors;
+  State s;
+  out.thresholds = thr;
+  std::vector<double> worst;
+  const fs::Vector3 origin = fs::Vector3::Zero();
+  for (std::size_t k = 0; k < log.size(); k += block) {
+    if (!s.update(log[k].q)) {
+      continue;
+    }
+    double along[3];
+    for (int a = 0; a < 3; ++a) {
+      along[a] = fs::undetected_force_along(sensors, s, Arm::flange, origin, thr,
+                                            fs::Vector3::Unit(a), 2.0)
+                     .force_n;
+    }
+    out.x = std::max(out.x, along[0]);
+    out.y = std::max(out.y, along[1]);
+    out.z = std::max(out.z, along[2]);
+    const auto w = fs::worst_undetected_force(sensors, s, Arm::flange, origin, thr, 2.0);
+    worst.push_back(w.force_n);
+    if (w.force_n > out.worst) {
+      out.worst = w.force_n;
+      out.worst_direction = w.direction;
+      out.limiting_joint = w.component + 1;
+      out.q = log[k].q;
+    }
+  }
+  if (!worst.empty()) {
+    std::nth_element(worst.begin(), worst.begin() + static_cast<long>(worst.size() / 2),
+                     worst.end());
+    out.worst_median = worst[worst.size() / 2];
+  }
+  (void)s.update(out.q);
+  out.table_6_4_worst =
+      fs::worst_undetected_force(sensors, s, Arm::flange, origin, table, 2.0).force_n;
+  out.table_6_4_x =
+      fs::undetected_force_along(sensors, s, Arm::flange, origin, table, fs::Vector3::UnitX(), 2.0)
+          .force_n;
+  out.table_6_4_y =
+      fs::undetected_force_along(sensors, s, Arm::flange, origin, table, fs::Vector3::UnitY(), 2.0)
+          .force_n;
+  out.table_6_4_z =
+      fs::undetected_force_along(sensors, s, Arm::flange, origin, table, fs::Vector3::UnitZ(), 2.0)
+          .force_n;
+  out.map = fs::detectability_map(sensors, s, thr, 5, 2.0);
+}
+
 }  // namespace
 
 // ---- the detector loop ----------------------------------------------------------------------
@@ -412,7 +620,82 @@ Result run(const Options& o) {
   const auto free_log = sim::simulate(free_traj, {}, {}, sim::RunConfig{}, rng_free,
                                       [&](double f) { report(o, "free motion", f); });
   res.free_motion = residual_stats(free_log, res.used);
-  res.thresholds = res.thresholds_thesis;
+
+  // Step 3: thresholds from the free motion's data points.
+  report(o, "thresholds", 0.0);
+  Tuning& tu = res.tuning;
+  const Blocks quasi = data_points(free_log, res.used, false);
+  const Blocks dyn = data_points(free_log, res.used, true);
+  tu.points = quasi.r.size();
+  tu.margin = 1.25;
+  const double held = 0.3;
+  // The smallest rate the log supports (the quantile needs ~K ln(20) / rate fit points), with
+  // room: one in ~(fit points / 6 / 3 / 1.5).
+  tu.quantile_rate =
+      std::min(0.05, 1.5 * monitored * 3.0 / ((1.0 - held) * static_cast<double>(tu.points)));
+  Config best;
+  best.average = block;
+  const auto tmax = fs::tune_max_error(quasi.r, 1.0, held);
+  const auto tused = fs::tune_max_error(quasi.r, tu.margin, held);
+  const auto tq = fs::tune_quantile(quasi.r, tu.quantile_rate, held);
+  const auto tb = fs::tune_motion_band(dyn.r, dyn.speed, dyn.accel, tu.quantile_rate, held);
+  if (!tmax || !tused || !tq || !tb) {
+    tu.error = !tmax ? tmax.error().what() : (!tq ? tq.error().what() : tb.error().what());
+    res.thresholds = res.thresholds_thesis;
+    best.threshold = res.thresholds_thesis;
+  } else {
+    tu.max_error = tmax->threshold;
+    tu.thesis_method = tused->threshold;
+    tu.rate_held_back_max = tused->false_alarm_rate_held_back;
+    tu.quantile = tq->threshold;
+    tu.rate_held_back_quantile = tq->false_alarm_rate_held_back;
+    tu.held_back = tmax->held_back;
+    res.thresholds = tu.thesis_method;
+    // The band's shape from the fit, scaled by the same margin as the thesis' thresholds.
+    best.threshold = tu.margin * tb->threshold;
+    best.velocity_gain = tu.margin * tb->velocity_gain;
+    best.acceleration_gain = tu.margin * tb->acceleration_gain;
+    tu.rate_held_back_band = tb->false_alarm_rate_held_back;
+  }
+  tu.band = best;
+  const Config thesis = thesis_config(res.thresholds);
+  {
+    const sim::Trajectory check_traj = free_motion(rng_check, o.check_moves);
+    const auto check_log = sim::simulate(check_traj, {}, {}, sim::RunConfig{}, rng_check,
+                                         [&](double f) { report(o, "thresholds", 0.5 * f); });
+    tu.check_duration_s = check_traj.duration();
+    tu.check_false_alarms_thesis =
+        static_cast<int>(monitor(check_log, res.used, thesis, false, 0, false).alarms_s.size());
+    tu.check_false_alarms_best =
+        static_cast<int>(monitor(check_log, res.used, best, true, 0, false).alarms_s.size());
+  }
+  report(o, "thresholds", 1.0);
+
+  // Step 4: the collision run.
+  report(o, "collision run", 0.0);
+  {
+    sim::Trajectory traj(deg(0, 60, 0, -60, 0, 30, 0));
+    traj.dwell(1.0);
+    traj.add_random_moves(rng_collide, o.collision_moves, {});
+    res.collisions = sim::random_collisions(rng_collide, 2.0, traj.duration() - 2.0, {});
+    const auto log = sim::simulate(traj, res.collisions, {}, sim::RunConfig{}, rng_collide,
+                                   [&](double f) { report(o, "collision run", 0.8 * f); });
+    const MonitorRun mt = monitor(log, res.used, thesis, false, 0, true);
+    const MonitorRun mb = monitor(log, res.used, best, true, 0, false);
+    res.collision_log = mt.log;
+    res.detectors.push_back(
+        evaluate("thesis", "quasi-static gravity model, 10-sample average, fixed thresholds",
+                 thesis, mt, res.collisions, log));
+    res.detectors.push_back(evaluate(
+        "best",
+        "rigid-body model (point masses, commanded qd and qdd), 10-sample average, band growing "
+        "with the commanded speed and acceleration",
+        best, mb, res.collisions, log));
+    report(o, "collision run", 0.9);
+    // Step 5: detectability over the poses of the collision run.
+    detectability(log, res.thresholds, res.thresholds_thesis, res.detectability);
+  }
+  report(o, "collision run", 1.0);
 
   // Fault run: faults injected while the arm moves.
   report(o, "fault run", 0.0);
@@ -428,10 +711,7 @@ Result run(const Options& o) {
     const auto faults =
         random_faults(rng_fault, 2.0, traj.duration() - 3.0, std::max(5, o.fault_moves));
     const auto stream = sim::inject_faults(clean, faults, sim::SensorConfig{});
-    Config cfg;
-    cfg.threshold = res.thresholds;
-    cfg.average = 10;
-    const MonitorRun m = monitor(stream, res.used, cfg, false, faults.size(), false);
+    const MonitorRun m = monitor(stream, res.used, thesis, false, faults.size(), false);
     for (std::size_t f = 0; f < faults.size(); ++f) {
       FaultOutcome fo;
       fo.fault = faults[f];

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <forcesense/safety/collision.hpp>
+#include <forcesense/safety/sensitivity.hpp>
 #include <forcesense/sensors/calibration.hpp>
 
 #include "forcesense_sim/scenario.hpp"
@@ -26,7 +27,7 @@ struct Options {
   std::uint64_t seed = 1;    ///< every random number derives from it
   int rest_samples = 15000;  ///< samples per known-load reading (300 s at 50 Hz)
   double sweep_speed = 0.2;  ///< offset sweeps [rad/s]
-  int free_moves = 24;       ///< moves of the threshold-tuning free motion
+  int free_moves = 60;       ///< moves of the threshold-tuning free motion
   int check_moves = 24;      ///< moves of the independent free-motion check
   int collision_moves = 60;  ///< moves of the collision run
   int fault_moves = 16;      ///< moves of the fault run
@@ -69,6 +70,43 @@ struct ResidualStats {
   JointVector accelerating = JointVector::Zero();  ///< |qdd| above a quarter of its peak
   JointVector rms = JointVector::Zero();           ///< over the whole motion
   double duration_s = 0.0;                         ///< of the motion
+};
+
+/// Step 3: thresholds from the free-motion residuals (per 10-sample data point).
+struct Tuning {
+  std::size_t points = 0;                           ///< data points of the tuning log
+  double margin = 0.0;                              ///< factor on the largest error
+  double quantile_rate = 0.0;                       ///< target false alarms per data point
+  JointVector max_error = JointVector::Zero();      ///< largest |residual| (fit part) [N m]
+  JointVector thesis_method = JointVector::Zero();  ///< max error x margin [N m]
+  JointVector quantile = JointVector::Zero();       ///< quantile method [N m]
+  double rate_held_back_max = 0.0;                  ///< held-back rate of the used thresholds
+  double rate_held_back_quantile = 0.0;             ///< held-back rate, quantile method
+  Config band;                                      ///< the best detector's band
+  double rate_held_back_band = 0.0;                 ///< held-back rate of the band
+  std::string held_back;                            ///< which part was held back
+  double check_duration_s = 0.0;                    ///< independent free-motion check run
+  int check_false_alarms_thesis = 0;                ///< alarms of the thesis detector on it
+  int check_false_alarms_best = 0;                  ///< alarms of the best detector on it
+  std::string error;                                ///< a tuning refusal, if any
+};
+
+/// Step 5: the largest force that might go undetected at the flange origin.
+struct Detectability {
+  JointVector q = JointVector::Zero();           ///< pose where the worst case is largest [rad]
+  JointVector thresholds = JointVector::Zero();  ///< thresholds used [N m], joint 7 +Inf
+  double x = 0.0;                                ///< along base x, largest over the run [N]
+  double y = 0.0;                                ///< along base y [N]
+  double z = 0.0;                                ///< along base z [N]
+  double worst = 0.0;                            ///< worst direction, largest over the run [N]
+  double worst_median = 0.0;                     ///< median over the run's poses [N]
+  forcesense::Vector3 worst_direction = forcesense::Vector3::Zero();  ///< at that pose
+  int limiting_joint = 0;                                             ///< 1-based
+  double table_6_4_worst = 0.0;  ///< the same pose with Table 6-4's thresholds [N]
+  double table_6_4_x = 0.0;      ///< along x with Table 6-4's thresholds [N]
+  double table_6_4_y = 0.0;
+  double table_6_4_z = 0.0;
+  std::vector<forcesense::DetectabilityPoint> map;  ///< along the links at that pose
 };
 
 /// One detector's result on the collision run.
@@ -126,8 +164,10 @@ struct Result {
   ResidualStats free_motion;
   JointVector thresholds_thesis = JointVector::Zero();  ///< Table 6-4 [N m], joint 7 +Inf
   JointVector thresholds = JointVector::Zero();         ///< the thesis' detector's [N m]
-  std::vector<DetectorOutcome> detectors;               ///< thesis first, then the best
+  Tuning tuning;
+  std::vector<DetectorOutcome> detectors;  ///< thesis first, then the best
   std::vector<sim::Collision> collisions;
+  Detectability detectability;
   std::vector<FaultOutcome> faults;
   std::vector<LogRow> collision_log;  ///< the thesis detector on the collision run
   double wall_time_s = 0.0;

@@ -118,6 +118,81 @@ std::string text_report(const Result& r) {
       "\n   The error is largest while accelerating (thesis Figure 6-17): inertia, Coriolis and\n"
       "   friction are outside the quasi-static model.\n\n");
 
+  const auto& tu = r.tuning;
+  add(s, "3. Thresholds from free motion (%zu data points of 10 samples; %s held back)\n",
+      tu.points, tu.held_back.c_str());
+  if (!tu.error.empty()) {
+    add(s, "   tuning refused: %s\n", tu.error.c_str());
+  }
+  add(s, "   joint:                    ");
+  for (int i = 0; i < 6; ++i) {
+    add(s, "%8d", i + 1);
+  }
+  const auto row = [&](const char* name, const JointVector& v) {
+    add(s, "\n   %-26s", name);
+    for (int i = 0; i < 6; ++i) {
+      add(s, "%8.2f", v(i));
+    }
+  };
+  JointVector t64_err = JointVector::Zero();
+  JointVector t64_thr = JointVector::Zero();
+  for (int i = 0; i < 6; ++i) {
+    t64_err(i) = fs::units::from_inlbf(sim::table_6_4[static_cast<std::size_t>(i)][0]);
+    t64_thr(i) = fs::units::from_inlbf(sim::table_6_4[static_cast<std::size_t>(i)][1]);
+  }
+  row("largest error", tu.max_error);
+  row("Table 6-4 largest error", t64_err);
+  char name[64];
+  std::snprintf(name, sizeof name, "max error x %.2f (used)", tu.margin);
+  row(name, tu.thesis_method);
+  std::snprintf(name, sizeof name, "quantile, rate %.3g", tu.quantile_rate);
+  row(name, tu.quantile);
+  row("Table 6-4 threshold", t64_thr);
+  row("band at rest (best)", tu.band.threshold);
+  row("band per rad/s", tu.band.velocity_gain);
+  row("band per rad/s^2", tu.band.acceleration_gain);
+  add(s,
+      "  N m\n   held-back false-alarm rate per data point: max error x margin %.4f, quantile "
+      "%.4f, band %.4f\n",
+      tu.rate_held_back_max, tu.rate_held_back_quantile, tu.rate_held_back_band);
+  add(s,
+      "   independent free-motion check (%.0f s): %d false alarms (thesis detector), %d (best)\n\n",
+      tu.check_duration_s, tu.check_false_alarms_thesis, tu.check_false_alarms_best);
+
+  add(s,
+      "4. Collision run: %zu collisions on links 3-7, random place, direction, force, duration\n",
+      r.collisions.size());
+  for (const auto& d : r.detectors) {
+    add(s, "   %s detector: %s\n", d.name.c_str(), d.why.c_str());
+    add(s,
+        "     detected %d of %d; false alarms %d (%.2f per minute); latency median %.2f s, max "
+        "%.2f s\n",
+        d.detected, d.injected, d.false_alarms, d.false_alarms_per_minute, d.latency_median_s,
+        d.latency_max_s);
+    add(s, "     promised (>= %.2f s and above the undetectable force): %d, detected %d\n", 0.45,
+        d.eligible, d.eligible_detected);
+    for (const auto& m : d.missed) {
+      add(s,
+          "     missed #%d: link %d, %.1f N for %.2f s (%s; undetectable up to %.1f N there): %s\n",
+          m.event, m.body, m.force_n, m.duration_s, m.moving ? "moving" : "at rest",
+          m.undetectable_n, m.reason.c_str());
+    }
+  }
+  const auto& dt = r.detectability;
+  add(s,
+      "\n5. Detectability: largest force that might go undetected at the flange origin (factor "
+      "2)\n");
+  add(s,
+      "   over the collision run's poses, with the thresholds used: x %.1f N, y %.1f N, z %.1f N,\n"
+      "   worst direction %.1f N (median over poses %.1f N) along (%.2f, %.2f, %.2f), joint %d "
+      "limits\n",
+      dt.x, dt.y, dt.z, dt.worst, dt.worst_median, dt.worst_direction.x(), dt.worst_direction.y(),
+      dt.worst_direction.z(), dt.limiting_joint);
+  add(s,
+      "   with Table 6-4's thresholds at that pose: x %.1f N, y %.1f N, z %.1f N, worst %.1f N\n",
+      dt.table_6_4_x, dt.table_6_4_y, dt.table_6_4_z, dt.table_6_4_worst);
+  add(s, "   thesis: 'did not exceed 1 lbf' (%.2f N)\n\n", fs::units::from_lbf(1.0));
+
   add(s, "6. Fault run (faults injected on the sensor stream while the arm moves)\n");
   int stopped = 0;
   for (const auto& f : r.faults) {
