@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <utility>
 
 #include <forcesense/chain/dynamics.hpp>
 #include <forcesense/core/units.hpp>
@@ -664,8 +665,9 @@ Result run(const Options& o) {
     const auto check_log = sim::simulate(check_traj, {}, {}, sim::RunConfig{}, rng_check,
                                          [&](double f) { report(o, "thresholds", 0.5 * f); });
     tu.check_duration_s = check_traj.duration();
-    tu.check_false_alarms_thesis =
-        static_cast<int>(monitor(check_log, res.used, thesis, false, 0, false).alarms_s.size());
+    MonitorRun check = monitor(check_log, res.used, thesis, false, 0, true);
+    tu.check_false_alarms_thesis = static_cast<int>(check.alarms_s.size());
+    res.free_log = std::move(check.log);
     tu.check_false_alarms_best =
         static_cast<int>(monitor(check_log, res.used, best, true, 0, false).alarms_s.size());
   }

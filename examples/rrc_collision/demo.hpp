@@ -170,6 +170,7 @@ struct Result {
   Detectability detectability;
   std::vector<FaultOutcome> faults;
   std::vector<LogRow> collision_log;  ///< the thesis detector on the collision run
+  std::vector<LogRow> free_log;       ///< the thesis detector on the free-motion check run
   double wall_time_s = 0.0;
 };
 

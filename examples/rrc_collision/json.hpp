@@ -58,6 +58,12 @@ class JsonWriter {
     return *this;
   }
 
+  JsonWriter& value(unsigned long long v) {
+    separator();
+    out_ += std::to_string(v);
+    return *this;
+  }
+
   JsonWriter& value(bool v) {
     separator();
     out_ += v ? "true" : "false";

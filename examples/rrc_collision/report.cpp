@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
@@ -114,9 +115,18 @@ std::string text_report(const Result& r) {
   for (int i = 0; i < 6; ++i) {
     add(s, "%8.2f", fs::units::from_inlbf(sim::table_6_4[static_cast<std::size_t>(i)][0]));
   }
+  std::string acc_joints;
+  for (int i = 0; i < 6; ++i) {
+    if (fm.accelerating(i) >= fm.cruise(i) && fm.accelerating(i) > fm.rest(i)) {
+      acc_joints += (acc_joints.empty() ? "" : ", ") + std::to_string(i + 1);
+    }
+  }
   add(s,
-      "\n   The error is largest while accelerating (thesis Figure 6-17): inertia, Coriolis and\n"
-      "   friction are outside the quasi-static model.\n\n");
+      "\n   Largest while accelerating for joints %s (thesis Figure 6-17); at rest only the "
+      "sensor\n"
+      "   noise remains. Inertia, Coriolis and friction are outside the quasi-static model;\n"
+      "   friction keeps the error high at constant speed too.\n\n",
+      acc_joints.empty() ? "none" : acc_joints.c_str());
 
   const auto& tu = r.tuning;
   add(s, "3. Thresholds from free motion (%zu data points of 10 samples; %s held back)\n",
@@ -216,7 +226,7 @@ std::string text_report(const Result& r) {
 std::string json_report(const Result& r) {
   JsonWriter w;
   w.begin_object();
-  w.key("seed").value(static_cast<double>(r.seed));
+  w.key("seed").value(static_cast<unsigned long long>(r.seed));
   w.key("calibration").begin_array();
   for (const auto& c : r.calibration) {
     w.begin_object();
@@ -254,6 +264,133 @@ std::string json_report(const Result& r) {
   w.end_array();
   w.key("thresholds_nm");
   joint_vector(w, r.thresholds);
+  const auto& tu = r.tuning;
+  w.key("tuning").begin_object();
+  w.key("data_points").value(static_cast<int>(tu.points));
+  w.key("largest_error_nm");
+  joint_vector(w, tu.max_error);
+  w.key("margin").value(tu.margin);
+  w.key("max_error_thresholds_nm");
+  joint_vector(w, tu.thesis_method);
+  w.key("quantile_rate").value(tu.quantile_rate);
+  w.key("quantile_thresholds_nm");
+  joint_vector(w, tu.quantile);
+  w.key("table_6_4_thresholds_nm");
+  joint_vector(w, r.thresholds_thesis);
+  w.key("band_threshold_nm");
+  joint_vector(w, tu.band.threshold);
+  w.key("band_velocity_gain_nm_per_rad_s");
+  joint_vector(w, tu.band.velocity_gain);
+  w.key("band_acceleration_gain_nm_per_rad_s2");
+  joint_vector(w, tu.band.acceleration_gain);
+  w.key("held_back_rate_max_error").value(tu.rate_held_back_max);
+  w.key("held_back_rate_quantile").value(tu.rate_held_back_quantile);
+  w.key("held_back_rate_band").value(tu.rate_held_back_band);
+  w.key("check_duration_s").value(tu.check_duration_s);
+  w.key("check_false_alarms_thesis").value(tu.check_false_alarms_thesis);
+  w.key("check_false_alarms_best").value(tu.check_false_alarms_best);
+  w.end_object();
+  const auto detector = [&](const DetectorOutcome& d) {
+    w.key("collisions_injected").value(d.injected);
+    w.key("collisions_detected").value(d.detected);
+    w.key("missed").begin_array();
+    for (const auto& m : d.missed) {
+      w.begin_object();
+      w.key("event").value(m.event);
+      w.key("body").value(m.body);
+      w.key("force_n").value(m.force_n);
+      w.key("duration_s").value(m.duration_s);
+      w.key("undetected_limit_n").value(m.undetectable_n);
+      w.key("moving").value(m.moving);
+      w.key("reason").value(m.reason);
+      w.end_object();
+    }
+    w.end_array();
+    w.key("false_alarms").value(d.false_alarms);
+    w.key("false_alarms_per_minute").value(d.false_alarms_per_minute);
+    w.key("latency_s").begin_object();
+    w.key("median").value(d.latency_median_s);
+    w.key("max").value(d.latency_max_s);
+    w.end_object();
+    w.key("promised").value(d.eligible);
+    w.key("promised_detected").value(d.eligible_detected);
+  };
+  if (!r.detectors.empty()) {
+    detector(r.detectors.front());  // the thesis' detector at the top level
+  }
+  w.key("detectors").begin_array();
+  for (const auto& d : r.detectors) {
+    w.begin_object();
+    w.key("name").value(d.name);
+    w.key("description").value(d.why);
+    detector(d);
+    w.end_object();
+  }
+  w.end_array();
+  w.key("collisions").begin_array();
+  for (const auto& c : r.collisions) {
+    w.begin_object();
+    w.key("start_s").value(c.start_s);
+    w.key("end_s").value(c.end_s);
+    w.key("body").value(c.body);
+    w.key("point_m")
+        .begin_array()
+        .value(c.point.x())
+        .value(c.point.y())
+        .value(c.point.z())
+        .end_array();
+    w.key("force_n")
+        .begin_array()
+        .value(c.force.x())
+        .value(c.force.y())
+        .value(c.force.z())
+        .end_array();
+    w.end_object();
+  }
+  w.end_array();
+  const auto& dt = r.detectability;
+  w.key("detectability").begin_object();
+  w.key("q_rad");
+  joint_vector(w, dt.q);
+  w.key("thresholds_nm");
+  joint_vector(w, dt.thresholds);
+  w.key("point").value("flange origin, force along base axes, factor 2");
+  w.key("max_undetected_force_n").begin_object();
+  w.key("x").value(dt.x).key("y").value(dt.y).key("z").value(dt.z).key("worst").value(dt.worst);
+  w.end_object();
+  w.key("worst_median_n").value(dt.worst_median);
+  w.key("worst_direction")
+      .begin_array()
+      .value(dt.worst_direction.x())
+      .value(dt.worst_direction.y())
+      .value(dt.worst_direction.z())
+      .end_array();
+  w.key("limiting_joint").value(dt.limiting_joint);
+  w.key("table_6_4_at_that_pose_n").begin_object();
+  w.key("x")
+      .value(dt.table_6_4_x)
+      .key("y")
+      .value(dt.table_6_4_y)
+      .key("z")
+      .value(dt.table_6_4_z)
+      .key("worst")
+      .value(dt.table_6_4_worst);
+  w.end_object();
+  w.key("map").begin_array();
+  for (const auto& p : dt.map) {
+    w.begin_object();
+    w.key("body").value(p.body);
+    w.key("point_base_m")
+        .begin_array()
+        .value(p.point_base.x())
+        .value(p.point_base.y())
+        .value(p.point_base.z())
+        .end_array();
+    w.key("worst_n").value(p.worst.force_n);
+    w.end_object();
+  }
+  w.end_array();
+  w.end_object();
   int stopped = 0;
   for (const auto& f : r.faults) {
     stopped += f.stopped ? 1 : 0;
@@ -270,6 +407,7 @@ std::string json_report(const Result& r) {
     w.key("stopped").value(f.stopped);
     w.key("verdict").value(f.verdict);
     w.key("latency_s").value(f.stopped ? f.latency_s : std::nan(""));
+    w.key("ok_data_points_from_faulty_samples").value(f.ok_on_faulty);
     w.end_object();
   }
   w.end_array();
@@ -314,7 +452,129 @@ std::string write_csv(const Result& r, const std::string& dir) {
   return {};
 }
 
-std::string write_plots(const Result&, const std::string&) {
+namespace {
+
+bool write_log(const std::vector<LogRow>& log, const std::string& path, double t0, double t1) {
+  std::ofstream f(path);
+  if (!f) {
+    return false;
+  }
+  for (const auto& row : log) {
+    if (row.t < t0 || row.t > t1) {
+      continue;
+    }
+    f << row.t;
+    for (int i = 0; i < 6; ++i) {
+      f << ' ' << row.measured(i) << ' ' << row.model(i) << ' ' << row.band(i);
+    }
+    f << '\n';
+  }
+  return true;
+}
+
+// Measured and modelled torque per joint with the band, true collisions shaded, detections as
+// vertical lines (thesis Figures 6-17 and 6-18).
+std::string torque_plot(const std::string& data,
+                        const std::string& png,
+                        const std::string& title,
+                        const std::vector<double>& alarms,
+                        const std::vector<sim::Collision>& truth,
+                        double t0,
+                        double t1) {
+  std::string g;
+  add(g, "reset\nset terminal pngcairo size 1000,1300 font 'sans,9'\nset output '%s'\n",
+      png.c_str());
+  add(g, "set multiplot layout 6,1 title '%s'\nset xrange [%g:%g]\nset grid\nset key top left\n",
+      title.c_str(), t0, t1);
+  for (const double a : alarms) {
+    if (a >= t0 && a <= t1) {
+      add(g, "set arrow from %.4f, graph 0 to %.4f, graph 1 nohead lc rgb '#d62728' lw 1.5\n", a,
+          a);
+    }
+  }
+  int obj = 1;
+  for (const auto& c : truth) {
+    if (c.end_s >= t0 && c.start_s <= t1) {
+      add(g,
+          "set object %d rect from %.4f, graph 0 to %.4f, graph 1 fc rgb '#ff7f0e' fs solid 0.3 "
+          "noborder behind\n",
+          obj++, c.start_s, c.end_s);
+    }
+  }
+  for (int i = 0; i < 6; ++i) {
+    const int m = 2 + 3 * i;
+    add(g, "set ylabel 'joint %d [N m]'\n", i + 1);
+    add(g, "%s", i == 5 ? "set xlabel 'time [s]'\n" : "unset xlabel\n");
+    add(g,
+        "plot '%s' u 1:($%d-$%d):($%d+$%d) w filledcurves fs solid 0.2 noborder "
+        "lc rgb '#1f77b4' t %s, '' u 1:%d w l lw 1.2 lc rgb '#1f77b4' t %s, "
+        "'' u 1:%d w l lw 1 lc rgb 'black' t %s\n",
+        data.c_str(), m + 1, m + 2, m + 1, m + 2, i == 0 ? "'model +- band'" : "''", m + 1,
+        i == 0 ? "'model'" : "''", m, i == 0 ? "'measured'" : "''");
+  }
+  add(g, "unset multiplot\n");
+  return g;
+}
+
+}  // namespace
+
+std::string write_plots(const Result& r, const std::string& dir) {
+  if (std::system("gnuplot --version > /dev/null 2>&1") != 0) {
+    return "gnuplot not found: no plots written (install gnuplot for --plot)";
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) {
+    return "cannot create " + dir + ": " + ec.message();
+  }
+  // The first minute of each run.
+  const double t0 = 0.0;
+  const double t1 = 60.0;
+  const std::string data = dir + "/collision_run_plot.dat";
+  const std::string free_data = dir + "/free_motion_plot.dat";
+  if (!write_log(r.collision_log, data, t0, t1) || !write_log(r.free_log, free_data, t0, t1)) {
+    return "cannot write the plot data into " + dir;
+  }
+  std::string g;
+  g += torque_plot(free_data, dir + "/free_motion.png",
+                   "Free motion: measured vs quasi-static model, thesis detector band", {}, {}, t0,
+                   t1);
+  const std::vector<double> alarms =
+      r.detectors.empty() ? std::vector<double>{} : r.detectors.front().alarms_s;
+  g += torque_plot(data, dir + "/collision_run.png",
+                   "Collision run, thesis detector: true collisions (shaded), detections (red)",
+                   alarms, r.collisions, t0, t1);
+  // Detectability along the links at the worst pose.
+  const std::string map_data = dir + "/detectability_map.dat";
+  {
+    std::ofstream f(map_data);
+    double s = 0.0;
+    fs::Vector3 prev =
+        r.detectability.map.empty() ? fs::Vector3::Zero() : r.detectability.map.front().point_base;
+    for (const auto& p : r.detectability.map) {
+      s += (p.point_base - prev).norm();
+      prev = p.point_base;
+      f << s << ' ' << (std::isfinite(p.worst.force_n) ? p.worst.force_n : 1e5) << ' ' << p.body
+        << '\n';
+    }
+  }
+  add(g, "reset\nset terminal pngcairo size 900,500 font 'sans,10'\n");
+  add(g, "set output '%s/detectability.png'\n", dir.c_str());
+  add(g,
+      "set logscale y\nset grid\nset xlabel 'distance along the links from the shoulder [m]'\n"
+      "set ylabel 'largest undetected force, worst direction [N]'\n"
+      "set title 'Detectability along the links at the worst pose (2 x thresholds; 1e5: none)'\n"
+      "plot '%s' u 1:2:3 w lp pt 7 ps 0.8 lc variable t 'body (colour)', %g w l dt 2 "
+      "lc rgb 'black' t '1 lbf'\n",
+      map_data.c_str(), fs::units::from_lbf(1.0));
+  const std::string script = dir + "/plots.gp";
+  {
+    std::ofstream f(script);
+    f << g;
+  }
+  if (std::system(("gnuplot '" + script + "' > /dev/null 2>&1").c_str()) != 0) {
+    return "gnuplot failed on " + script;
+  }
   return {};
 }
 
