@@ -13,6 +13,11 @@ endif()
 add_library(rrc_collision_core STATIC demo.cpp report.cpp)
 target_include_directories(rrc_collision_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rrc_collision_core PUBLIC forcesense_sim forcesense::forcesense)
+if(FORCESENSE_SANITIZE)
+  # The simulation integrates ~10^6 steps of Newton-Euler passes; at -O0 the demo would take
+  # many minutes, so the sanitizer build optimises this one library (the sanitizers stay on).
+  target_compile_options(rrc_collision_core PRIVATE -O2)
+endif()
 add_executable(rrc_collision main.cpp)
 target_link_libraries(rrc_collision PRIVATE rrc_collision_core)
 if(COMMAND forcesense_configure_target)
@@ -20,6 +25,17 @@ if(COMMAND forcesense_configure_target)
   forcesense_configure_target(rrc_collision)
   # The README's main demo runs the plain text report.
   set_property(DIRECTORY PROPERTY FORCESENSE_DEMO_ARGS)
+  add_test(NAME "example: rrc_collision --help" COMMAND rrc_collision --help)
+  # The real program with --json, twice with the same seed: one object, the same bytes, every
+  # fault stopped, within the time limit (the full default scenario; --quick under sanitizers).
+  if(FORCESENSE_SANITIZE)
+    set(rrc_args "--seed|7|--json|--quick")
+  else()
+    set(rrc_args "--seed|7|--json")
+  endif()
+  add_test(NAME "example: rrc_collision json"
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:rrc_collision> "-DARGS=${rrc_args}"
+                   -DMAX_SECONDS=60 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_rrc_collision.cmake)
 endif()
 if(DEFINED FORCESENSE_BUILD_EXAMPLES AND NOT FORCESENSE_BUILD_EXAMPLES)
   set_target_properties(rrc_collision PROPERTIES EXCLUDE_FROM_ALL ON)

@@ -628,7 +628,8 @@ Result run(const Options& o) {
   const Blocks quasi = data_points(free_log, res.used, false);
   const Blocks dyn = data_points(free_log, res.used, true);
   tu.points = quasi.r.size();
-  tu.margin = 1.25;
+  tu.margin = o.margin;
+  tu.band_margin = o.band_margin;
   const double held = 0.3;
   // The smallest rate the log supports (the quantile needs ~K ln(20) / rate fit points), with
   // room: one in ~(fit points / 6 / 3 / 1.5).
@@ -637,7 +638,9 @@ Result run(const Options& o) {
   Config best;
   best.average = block;
   const auto tmax = fs::tune_max_error(quasi.r, 1.0, held);
-  const auto tused = fs::tune_max_error(quasi.r, tu.margin, held);
+  // The thresholds used take the largest error of the whole log (nothing held back: the more
+  // motion the maximum sees, the better); `tmax` shows how a 30 % hold-back carries over.
+  const auto tused = fs::tune_max_error(quasi.r, tu.margin, 0.0);
   const auto tq = fs::tune_quantile(quasi.r, tu.quantile_rate, held);
   const auto tb = fs::tune_motion_band(dyn.r, dyn.speed, dyn.accel, tu.quantile_rate, held);
   if (!tmax || !tused || !tq || !tb) {
@@ -647,15 +650,16 @@ Result run(const Options& o) {
   } else {
     tu.max_error = tmax->threshold;
     tu.thesis_method = tused->threshold;
-    tu.rate_held_back_max = tused->false_alarm_rate_held_back;
+    tu.rate_held_back_max = tmax->false_alarm_rate_held_back;
     tu.quantile = tq->threshold;
     tu.rate_held_back_quantile = tq->false_alarm_rate_held_back;
     tu.held_back = tmax->held_back;
     res.thresholds = tu.thesis_method;
-    // The band's shape from the fit, scaled by the same margin as the thesis' thresholds.
-    best.threshold = tu.margin * tb->threshold;
-    best.velocity_gain = tu.margin * tb->velocity_gain;
-    best.acceleration_gain = tu.margin * tb->acceleration_gain;
+    // The band's shape and scale from the fit (a quantile at the smallest rate the log supports,
+    // about 2 % of the data points), times a margin for the tail beyond it.
+    best.threshold = o.band_margin * tb->threshold;
+    best.velocity_gain = o.band_margin * tb->velocity_gain;
+    best.acceleration_gain = o.band_margin * tb->acceleration_gain;
     tu.rate_held_back_band = tb->false_alarm_rate_held_back;
   }
   tu.band = best;

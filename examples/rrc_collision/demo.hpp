@@ -27,10 +27,12 @@ struct Options {
   std::uint64_t seed = 1;    ///< every random number derives from it
   int rest_samples = 15000;  ///< samples per known-load reading (300 s at 50 Hz)
   double sweep_speed = 0.2;  ///< offset sweeps [rad/s]
-  int free_moves = 60;       ///< moves of the threshold-tuning free motion
+  int free_moves = 150;      ///< moves of the threshold-tuning free motion
   int check_moves = 24;      ///< moves of the independent free-motion check
   int collision_moves = 60;  ///< moves of the collision run
   int fault_moves = 16;      ///< moves of the fault run
+  double margin = 1.5;       ///< factor on the tuned thresholds and band
+  double band_margin = 2.0;  ///< factor on the tuned motion band (its scale is a quantile)
   std::function<void(const std::string&, double)> progress;  ///< step name, fraction done
 };
 
@@ -76,6 +78,7 @@ struct ResidualStats {
 struct Tuning {
   std::size_t points = 0;                           ///< data points of the tuning log
   double margin = 0.0;                              ///< factor on the largest error
+  double band_margin = 0.0;                         ///< factor on the tuned band
   double quantile_rate = 0.0;                       ///< target false alarms per data point
   JointVector max_error = JointVector::Zero();      ///< largest |residual| (fit part) [N m]
   JointVector thesis_method = JointVector::Zero();  ///< max error x margin [N m]

@@ -153,16 +153,18 @@ std::string text_report(const Result& r) {
   row("largest error", tu.max_error);
   row("Table 6-4 largest error", t64_err);
   char name[64];
-  std::snprintf(name, sizeof name, "max error x %.2f (used)", tu.margin);
+  std::snprintf(name, sizeof name, "whole log max x %.2f (used)", tu.margin);
   row(name, tu.thesis_method);
   std::snprintf(name, sizeof name, "quantile, rate %.3g", tu.quantile_rate);
   row(name, tu.quantile);
   row("Table 6-4 threshold", t64_thr);
-  row("band at rest (best)", tu.band.threshold);
+  std::snprintf(name, sizeof name, "band at rest x %.1f (best)", tu.band_margin);
+  row(name, tu.band.threshold);
   row("band per rad/s", tu.band.velocity_gain);
   row("band per rad/s^2", tu.band.acceleration_gain);
   add(s,
-      "  N m\n   held-back false-alarm rate per data point: max error x margin %.4f, quantile "
+      "  N m\n   held-back false-alarm rate per data point: largest error of the fit part %.4f, "
+      "quantile "
       "%.4f, band %.4f\n",
       tu.rate_held_back_max, tu.rate_held_back_quantile, tu.rate_held_back_band);
   add(s,

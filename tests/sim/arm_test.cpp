@@ -155,6 +155,26 @@ TEST_CASE("a settled contact changes the transmitted torque by -J^T F", "[sim][a
   CHECK(r.tau_contact.head<5>().norm() > 1.0);
 }
 
+TEST_CASE("the contact-free fast path equals the full forward dynamics", "[sim][arm]") {
+  const sim::JointVector q0 = deg(20, 70, -30, -80, 45, 60, 10);
+  sim::ArmSim fast(q0, {});
+  sim::ArmSim full(q0, {});
+  sim::Reference ref;
+  ref.q = deg(21, 69, -29, -81, 46, 59, 11);
+  ref.qd = deg(5, -5, 5, -5, 5, -5, 5);
+  ref.qdd = deg(20, 10, -10, 5, 30, -20, 10);
+  // A zero force makes the force list non-empty: the full path (mass matrix and solve).
+  const std::vector<sim::PointForce> nothing{{5, fs::Vector3::Zero(), fs::Vector3::Zero()}};
+  for (int k = 0; k < 200; ++k) {
+    const sim::StepRecord a = fast.step(ref, {});
+    const sim::StepRecord b = full.step(ref, nothing);
+    CHECK((a.tau - b.tau).norm() < 1e-8);
+    CHECK((a.qdd - b.qdd).norm() < 1e-8);
+  }
+  CHECK((fast.q() - full.q()).norm() < 1e-10);
+  CHECK((fast.qd() - full.qd()).norm() < 1e-9);
+}
+
 TEST_CASE("quintic moves start and end at rest and keep to their speed limit",
           "[sim][trajectory]") {
   sim::Random rng(7);

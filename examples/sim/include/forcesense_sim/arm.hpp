@@ -8,7 +8,9 @@
 /// the library's recursive Newton-Euler `inverse_dynamics` (column i = tau for qdd = e_i with
 /// qd = 0 and no gravity), h is `inverse_dynamics(q, qd, 0, g)`: 8 Newton-Euler passes and a 7x7
 /// LDLT per step, O(n^2) where a composite-rigid-body or articulated-body algorithm would be
-/// cheaper, which is fine for a simulation.
+/// cheaper, which is fine for a simulation. Without contacts the computed-torque loop needs
+/// neither: `M v + h = inverse_dynamics(q, qd, v)` and `qdd = v`, one pass per step (tests/sim
+/// checks that this path equals the full one).
 ///
 /// Controller (1 kHz, zero-order hold): computed torque from the sim's own full model,
 /// `tau = M(q) (qdd_ref + Kp e + Kd de) + h(q, qd) + f(qd)`, e = q_ref - q, with Kp = w^2,
@@ -162,12 +164,25 @@ class ArmSim {
     r.q = q_;
     r.qd = qd_;
     (void)state_.update(q_);
+    const JointVector f = config_.friction.torque(qd_);
+    if (ref != nullptr && forces.empty()) {
+      // Computed torque without contacts: M v + h = inverse_dynamics(q, qd, v), and the
+      // closed loop gives qdd = v exactly; one Newton-Euler pass instead of eight and a solve.
+      const double w = config_.bandwidth;
+      r.qdd = ref->qdd + w * w * (ref->q - q_) + 2.0 * config_.damping * w * (ref->qd - qd_);
+      (void)inverse_dynamics(state_, qd_, r.qdd, TruthArm::gravity_base(), Payload{}, r.tau);
+      r.tau += f;
+      r.tau_contact.setZero();
+      qd_ += config_.dt * r.qdd;
+      q_ += config_.dt * qd_;
+      t_ += config_.dt;
+      return r;
+    }
     JointMatrix M;
     (void)mass_matrix(state_, M);
     JointVector h;
     (void)inverse_dynamics(state_, qd_, JointVector::Zero(), TruthArm::gravity_base(), Payload{},
                            h);
-    const JointVector f = config_.friction.torque(qd_);
     if (ref != nullptr) {
       const double w = config_.bandwidth;
       const JointVector v =

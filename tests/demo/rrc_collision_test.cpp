@@ -1,0 +1,153 @@
+// The main demo's done-when figures (examples/rrc_collision) on a smaller scenario with a fixed
+// seed: calibration within tolerance, no false alarm on free motion with the tuned thresholds,
+// every promised collision detected, every fault stopped, the same numbers for the same seed.
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <string>
+
+#include <forcesense/core/units.hpp>
+
+#include "demo.hpp"
+#include "report.hpp"
+#include "support/catch.hpp"
+
+namespace {
+
+using Catch::Matchers::WithinAbs;
+using Catch::Matchers::WithinRel;
+
+// A smaller scenario than the program's (CTest also runs this in the sanitizer build): the
+// calibration and the threshold-tuning free motion keep their length (the tolerances need it:
+// joint 5 sees only ~3.5 counts of the known load, and thresholds from a short free motion miss
+// the larger errors of other moves), the check, collision and fault runs are shorter.
+rrc_demo::Options small(std::uint64_t seed) {
+  rrc_demo::Options o;
+  o.seed = seed;
+  o.check_moves = 12;
+  o.collision_moves = 20;
+  o.fault_moves = 5;
+  return o;
+}
+
+const rrc_demo::Result& result() {
+  static const rrc_demo::Result r = rrc_demo::run(small(20261215));
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("calibration recovers every trusted gain within 1 % and offset within 0.5 N m",
+          "[demo][calibration]") {
+  const auto& r = result();
+  REQUIRE(r.calibration.size() == 7);
+  int trusted = 0;
+  for (const auto& c : r.calibration) {
+    if (c.joint == 7) {
+      continue;  // not calibrated, as in the thesis
+    }
+    INFO("joint " << c.joint << ": gain " << c.gain_est << " vs " << c.gain_true << ", offset "
+                  << c.offset_est << " vs " << c.offset_true << "; " << c.message);
+    if (c.trusted()) {
+      ++trusted;
+      CHECK_THAT(c.gain_est, WithinRel(c.gain_true, 0.01));
+      CHECK_THAT(c.offset_est, WithinAbs(c.offset_true, 0.5));
+    }
+    if (c.ls_trusted) {
+      CHECK_THAT(c.ls_gain, WithinRel(c.gain_true, 0.01));
+      CHECK_THAT(c.ls_offset, WithinAbs(c.offset_true, 0.5));
+    }
+  }
+  CHECK(trusted == 6);  // the simulated procedure is good enough to trust every joint
+  // The two sweep directions differ by twice the friction: joint 1's is the largest.
+  CHECK(r.calibration[0].friction_est > r.calibration[4].friction_est);
+}
+
+TEST_CASE("the gravity model matches the calibrated readings at rest in both configurations",
+          "[demo][model]") {
+  const auto& r = result();
+  REQUIRE(r.model_check.size() == 2);
+  for (const auto& m : r.model_check) {
+    for (int i = 0; i < 6; ++i) {
+      CHECK_THAT(m.measured(i), WithinAbs(m.model(i), 0.1));
+    }
+  }
+  // Joint 1 carries the arm's weight in the first configuration (about 215 N m).
+  CHECK(std::abs(r.model_check[0].model(0)) > 100.0);
+  // Free motion: the quasi-static model's error is far larger moving than at rest.
+  for (int i = 0; i < 6; ++i) {
+    CHECK(r.free_motion.accelerating(i) > 1.5 * r.free_motion.rest(i));
+  }
+}
+
+TEST_CASE("the tuned thresholds give no false alarm on an independent free motion",
+          "[demo][thresholds]") {
+  const auto& r = result();
+  REQUIRE(r.tuning.error.empty());
+  REQUIRE(r.tuning.check_duration_s > 30.0);
+  CHECK(r.tuning.check_false_alarms_thesis == 0);
+  CHECK(r.tuning.check_false_alarms_best == 0);
+  for (int i = 0; i < 6; ++i) {
+    CHECK(r.thresholds(i) > 0.0);
+    CHECK(std::isfinite(r.thresholds(i)));
+  }
+  CHECK(std::isinf(r.thresholds(6)));
+}
+
+TEST_CASE("every promised collision is detected and the collision run has no false alarm",
+          "[demo][collisions]") {
+  const auto& r = result();
+  REQUIRE(r.detectors.size() == 2);
+  for (const auto& d : r.detectors) {
+    INFO(d.name << ": " << d.eligible_detected << " of " << d.eligible << " promised detected");
+    CHECK(d.injected == static_cast<int>(r.collisions.size()));
+    CHECK(d.eligible > 0);
+    CHECK(d.eligible_detected == d.eligible);
+    CHECK(d.detected + static_cast<int>(d.missed.size()) == d.injected);
+    CHECK(d.false_alarms == 0);
+  }
+}
+
+TEST_CASE("every injected fault stops the arm", "[demo][faults]") {
+  const auto& r = result();
+  REQUIRE(r.faults.size() >= 5);
+  std::set<int> kinds;
+  for (const auto& f : r.faults) {
+    INFO(forcesense::sim::to_string(f.fault.kind) << " at " << f.fault.start_s << " s");
+    CHECK(f.stopped);
+    CHECK(f.latency_s < 0.5);
+    kinds.insert(static_cast<int>(f.fault.kind));
+  }
+  CHECK(kinds.size() == 5);
+}
+
+TEST_CASE("the largest undetected force at the flange is finite along x, y and z",
+          "[demo][detectability]") {
+  const auto& r = result();
+  const auto& d = r.detectability;
+  CHECK(d.x > 0.0);
+  CHECK(d.y > 0.0);
+  CHECK(d.z > 0.0);
+  CHECK(std::isfinite(d.worst));
+  CHECK(d.worst >= std::max({d.x, d.y, d.z}));
+  CHECK(!d.map.empty());
+}
+
+TEST_CASE("the same seed gives the same JSON and another seed different numbers",
+          "[demo][determinism]") {
+  rrc_demo::Options o = small(3);
+  o.free_moves = 10;
+  o.check_moves = 3;
+  o.collision_moves = 4;
+  o.fault_moves = 3;
+  o.rest_samples = 3000;
+  o.sweep_speed = 0.8;
+  const std::string a = rrc_demo::json_report(rrc_demo::run(o));
+  const std::string b = rrc_demo::json_report(rrc_demo::run(o));
+  o.seed = 4;
+  const std::string c = rrc_demo::json_report(rrc_demo::run(o));
+  CHECK(a == b);
+  CHECK(a != c);
+  CHECK(a.front() == '{');
+  CHECK(a.back() == '}');
+}
