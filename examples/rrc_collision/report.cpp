@@ -1,6 +1,7 @@
 // The demo's outputs (report.hpp).
 #include "report.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -203,7 +204,15 @@ std::string text_report(const Result& r) {
   add(s,
       "   with Table 6-4's thresholds at that pose: x %.1f N, y %.1f N, z %.1f N, worst %.1f N\n",
       dt.table_6_4_x, dt.table_6_4_y, dt.table_6_4_z, dt.table_6_4_worst);
-  add(s, "   thesis: 'did not exceed 1 lbf' (%.2f N)\n\n", fs::units::from_lbf(1.0));
+  add(s,
+      "   thesis: 'did not exceed 1 lbf' (%.2f N). Not reproduced: even with Table 6-4's own\n"
+      "   thresholds the best of x, y, z needs %.1f N (%.1f lbf) here, because twice a wrist\n"
+      "   threshold (2 x 1.13 N m) over the flange's lever arm about the wrist axes (at most\n"
+      "   ~0.24 m) is already ~10 N; 1 lbf could only be sure with thresholds ~10x lower or\n"
+      "   without the factor 2. The worst direction is far larger: a force nearly along a line\n"
+      "   through the joint axes gives each joint only a small lever arm.\n\n",
+      fs::units::from_lbf(1.0), std::min({dt.table_6_4_x, dt.table_6_4_y, dt.table_6_4_z}),
+      fs::units::to_lbf(std::min({dt.table_6_4_x, dt.table_6_4_y, dt.table_6_4_z})));
 
   add(s, "6. Fault run (faults injected on the sensor stream while the arm moves)\n");
   int stopped = 0;
