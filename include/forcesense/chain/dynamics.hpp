@@ -48,6 +48,18 @@ inline constexpr bool link_has_inertia =
 template <class Robot, std::size_t K>
 inline constexpr bool link_is_dynamic = link_has_mass<Robot, K> || link_has_inertia<Robot, K>;
 
+/// cos and sin of theta of link K: from the state (revolute) or constant (prismatic).
+template <class Robot, std::size_t K, class Array>
+FORCESENSE_DETAIL_INLINE inline std::array<double, 2> link_cos_sin(
+    const Array& cos_theta, const Array& sin_theta) noexcept {
+  using Row = LinkRow<Robot, K>;
+  if constexpr (Row::revolute) {
+    return {cos_theta[K], sin_theta[K]};
+  } else {
+    return {exact_cos(Row::theta_offset), exact_sin(Row::theta_offset)};
+  }
+}
+
 /// The fail-safe exit of every kernel: `out` all NaN, false.
 template <class V>
 inline bool fail(V& out) noexcept {
@@ -280,18 +292,6 @@ template <class ChainT>
   const double* qdd_data = qdd.data();
   const double* q_data = s.q().data();
 
-  // cos and sin of theta_i of link K: from the state (revolute) or constant (prismatic).
-  const auto cs = [&](auto i) FORCESENSE_DETAIL_INLINE {
-    constexpr std::size_t k = decltype(i)::value;
-    using Row = detail::LinkRow<Robot, k>;
-    if constexpr (Row::revolute) {
-      return std::array<double, 2>{cos_theta[k], sin_theta[k]};
-    } else {  // unused by axis rows
-      return std::array<double, 2>{detail::exact_cos(Row::theta_offset),
-                                   detail::exact_sin(Row::theta_offset)};
-    }
-  };
-
   // Forward pass, every vector in the frame of the current link: w, wd and the acceleration a of
   // the frame origin (the base accelerated by -g, so that gravity enters every link).
   V3 w{0.0, 0.0, 0.0};
@@ -308,7 +308,7 @@ template <class ChainT>
   detail::static_for<n>([&](auto i) FORCESENSE_DETAIL_INLINE {
     constexpr std::size_t k = decltype(i)::value;
     using Row = detail::LinkRow<Robot, k>;
-    const auto [c, sn] = cs(i);
+    const auto [c, sn] = detail::link_cos_sin<Robot, k>(cos_theta, sin_theta);
     // a_i = R^T (a_{i-1} + wd_{i-1} x r + w_{i-1} x (w_{i-1} x r)), r = o_i in frame i-1
     if constexpr (Row::revolute) {
       constexpr V3 r = detail::row_origin<Row>(0.0);
@@ -361,17 +361,8 @@ template <class ChainT>
     constexpr std::size_t k = decltype(i)::value;
     if constexpr (k + 1 < n) {
       using Child = detail::LinkRow<Robot, k + 1>;
-      const auto [c, sn] = cs(std::integral_constant<std::size_t, k + 1>{});
-      f = detail::row_to_parent<Child>(f, c, sn);
-      h = detail::row_to_parent<Child>(h, c, sn);
-      if constexpr (Child::revolute) {
-        constexpr V3 r = detail::row_origin<Child>(0.0);
-        if constexpr (r.x != 0.0 || r.y != 0.0 || r.z != 0.0) {
-          h += detail::const_cross(r, f);
-        }
-      } else {
-        h += cross(detail::row_origin<Child>(q_data[k + 1]), f);
-      }
+      const auto [c, sn] = detail::link_cos_sin<Robot, k + 1>(cos_theta, sin_theta);
+      detail::pair_to_parent<Child>(f, h, c, sn, q_data[k + 1]);
     }
     if constexpr (detail::link_is_dynamic<Robot, k>) {
       f += force[k];

@@ -96,18 +96,6 @@ inline constexpr BodyInertia link_inertia = [] {
   return b;
 }();
 
-/// cos and sin of theta of link K: from the state (revolute) or constant (prismatic).
-template <class Robot, std::size_t K, class Array>
-FORCESENSE_DETAIL_INLINE inline std::array<double, 2> link_cos_sin(
-    const Array& cos_theta, const Array& sin_theta) noexcept {
-  using Row = LinkRow<Robot, K>;
-  if constexpr (Row::revolute) {
-    return {cos_theta[K], sin_theta[K]};
-  } else {
-    return {exact_cos(Row::theta_offset), exact_sin(Row::theta_offset)};
-  }
-}
-
 /// The joint axis of `Row` in its own frame, a compile-time unit vector (z for D-H rows).
 template <class Row>
 constexpr V3 row_axis() noexcept {
@@ -251,16 +239,7 @@ template <class ChainT>
       constexpr std::size_t j = decltype(jj)::value;
       using Child = detail::LinkRow<Robot, j + 1>;
       const auto [c, sn] = detail::link_cos_sin<Robot, j + 1>(cos_theta, sin_theta);
-      f = detail::row_to_parent<Child>(f, c, sn);
-      h = detail::row_to_parent<Child>(h, c, sn);
-      if constexpr (Child::revolute) {
-        constexpr V3 r = detail::row_origin<Child>(0.0);
-        if constexpr (r.x != 0.0 || r.y != 0.0 || r.z != 0.0) {
-          h += detail::const_cross(r, f);
-        }
-      } else {
-        h += detail::cross(detail::row_origin<Child>(q_data[j + 1]), f);
-      }
+      detail::pair_to_parent<Child>(f, h, c, sn, q_data[j + 1]);
       using Joint = detail::LinkRow<Robot, j>;
       const double v =
           Joint::revolute ? detail::along_axis<Joint>(h) : detail::along_axis<Joint>(f);
@@ -369,16 +348,7 @@ template <class ChainT>
     if constexpr (k + 1 < n) {
       using Child = detail::LinkRow<Robot, k + 1>;
       const auto [c, sn] = detail::link_cos_sin<Robot, k + 1>(cos_theta, sin_theta);
-      L = detail::row_to_parent<Child>(L, c, sn);
-      A = detail::row_to_parent<Child>(A, c, sn);
-      if constexpr (Child::revolute) {
-        constexpr V3 r = detail::row_origin<Child>(0.0);
-        if constexpr (r.x != 0.0 || r.y != 0.0 || r.z != 0.0) {
-          A += detail::const_cross(r, L);
-        }
-      } else {
-        A += cross(detail::row_origin<Child>(q_data[k + 1]), L);
-      }
+      detail::pair_to_parent<Child>(L, A, c, sn, q_data[k + 1]);
     }
     const V3& wk = w_link[k];
     const V3& vk = v_link[k];

@@ -122,4 +122,23 @@ FORCESENSE_DETAIL_INLINE inline V3 axis_rate(const V3& w, double qd, double qdd)
   }
 }
 
+/// Carries a pair from the frame of row `Child` into its parent's: a force f and its moment h
+/// about the child's origin (or a linear and an angular momentum), f' = R f and
+/// h' = R h + r x f' with r the child's origin in the parent frame (constant for a revolute
+/// row, folded at compile time when zero; `q` is the prismatic joint's value, unused otherwise).
+template <class Child>
+FORCESENSE_DETAIL_INLINE inline void pair_to_parent(
+    V3& f, V3& h, double c, double s, double q) noexcept {
+  f = row_to_parent<Child>(f, c, s);
+  h = row_to_parent<Child>(h, c, s);
+  if constexpr (Child::revolute) {
+    constexpr V3 r = row_origin<Child>(0.0);
+    if constexpr (r.x != 0.0 || r.y != 0.0 || r.z != 0.0) {
+      h += const_cross(r, f);
+    }
+  } else {
+    h += cross(row_origin<Child>(q), f);
+  }
+}
+
 }  // namespace forcesense::detail
