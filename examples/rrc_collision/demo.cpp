@@ -611,7 +611,7 @@ Result run(const Options& o) {
 
   for (int i = 0; i < 6; ++i) {
     res.thresholds_thesis(i) =
-        fs::units::from_inlbf(sim::table_6_4[static_cast<std::size_t>(i)][1]);
+        fs::units::from_inlbf(sim::Thesis::table_6_4[static_cast<std::size_t>(i)].threshold_inlbf);
   }
   res.thresholds_thesis(6) = inf;
 

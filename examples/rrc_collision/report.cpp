@@ -114,7 +114,8 @@ std::string text_report(const Result& r) {
   }
   add(s, "\n   Table 6-4:    ");
   for (int i = 0; i < 6; ++i) {
-    add(s, "%8.2f", fs::units::from_inlbf(sim::table_6_4[static_cast<std::size_t>(i)][0]));
+    add(s, "%8.2f",
+        fs::units::from_inlbf(sim::Thesis::table_6_4[static_cast<std::size_t>(i)].max_error_inlbf));
   }
   std::string acc_joints;
   for (int i = 0; i < 6; ++i) {
@@ -148,8 +149,10 @@ std::string text_report(const Result& r) {
   JointVector t64_err = JointVector::Zero();
   JointVector t64_thr = JointVector::Zero();
   for (int i = 0; i < 6; ++i) {
-    t64_err(i) = fs::units::from_inlbf(sim::table_6_4[static_cast<std::size_t>(i)][0]);
-    t64_thr(i) = fs::units::from_inlbf(sim::table_6_4[static_cast<std::size_t>(i)][1]);
+    t64_err(i) =
+        fs::units::from_inlbf(sim::Thesis::table_6_4[static_cast<std::size_t>(i)].max_error_inlbf);
+    t64_thr(i) =
+        fs::units::from_inlbf(sim::Thesis::table_6_4[static_cast<std::size_t>(i)].threshold_inlbf);
   }
   row("largest error", tu.max_error);
   row("Table 6-4 largest error", t64_err);

@@ -30,21 +30,13 @@ using State = fs::ChainState<Arm>;
 using JointVector = Arm::JointVector;
 using Calibration = fs::JointTorqueCalibration<Arm::dof>;
 
-// Thesis Table 6-1 (shared/data/thesis/rrc_k1207i_torque_sensor_calibration.csv): gain in
-// in lbf per count, offset in in lbf. Joint 7 was not calibrated (placeholder -1, 0).
-constexpr std::array<std::array<double, 2>, 7> table_6_1{{{-1.3, -150.0},
-                                                          {-1.23, 120.0},
-                                                          {-1.376, -13.0},
-                                                          {-1.337, 40.0},
-                                                          {-1.55, -18.0},
-                                                          {-1.55, 2.5},
-                                                          {-1.0, 0.0}}};
-
 Calibration thesis_calibration() {
   Calibration c;
   for (std::size_t i = 0; i < 7; ++i) {
-    c.gain(static_cast<Eigen::Index>(i)) = fs::units::from_inlbf(table_6_1[i][0]);
-    c.offset(static_cast<Eigen::Index>(i)) = fs::units::from_inlbf(table_6_1[i][1]);
+    c.gain(static_cast<Eigen::Index>(i)) =
+        fs::units::from_inlbf(fs::robots::RrcK1207iThesis::table_6_1[i].gain_inlbf_per_count);
+    c.offset(static_cast<Eigen::Index>(i)) =
+        fs::units::from_inlbf(fs::robots::RrcK1207iThesis::table_6_1[i].offset_inlbf);
   }
   return c;
 }

@@ -25,11 +25,11 @@ bool listed(const std::vector<std::uint32_t>& v, std::uint32_t s) {
 }  // namespace
 
 JointVector thesis_thresholds() noexcept {
-  // Thesis Table 6-4 [in·lbf]; joint 7 was not used.
-  constexpr std::array<double, 6> threshold_inlb{200.0, 100.0, 60.0, 90.0, 10.0, 10.0};
+  // Thesis Table 6-4; joint 7 was not used.
   JointVector t;
   for (std::size_t j = 0; j < 6; ++j) {
-    t(static_cast<Eigen::Index>(j)) = units::from_inlbf(threshold_inlb[j]);
+    t(static_cast<Eigen::Index>(j)) =
+        units::from_inlbf(robots::RrcK1207iThesis::table_6_4[j].threshold_inlbf);
   }
   t(6) = std::numeric_limits<double>::infinity();
   return t;

@@ -63,4 +63,34 @@ struct RrcK1207i {
   static constexpr std::array<double, 3> gravity{-units::standard_gravity, 0.0, 0.0};
 };
 
+/// \brief The thesis' published sensor and threshold tables for the K1207i, in the units they
+/// were published in (inch-pounds); convert with core/units.hpp (`units::from_inlbf`).
+struct RrcK1207iThesis {
+  /// \brief One joint torque sensor's calibration: torque = gain * counts + offset.
+  struct SensorCalibration {
+    double gain_inlbf_per_count;  ///< [in lbf per count]
+    double offset_inlbf;          ///< [in lbf]
+  };
+
+  /// \brief One joint's row of Table 6-4.
+  struct Threshold {
+    double max_error_inlbf;  ///< largest model error seen in free motion [in lbf]
+    double threshold_inlbf;  ///< the threshold chosen from it [in lbf]
+  };
+
+  /// Table 6-1 (thesis/rrc_k1207i_torque_sensor_calibration.csv), joints 1..7. Joint 7 was not
+  /// calibrated: its row is the table's placeholder (gain -1, offset 0).
+  static constexpr std::array<SensorCalibration, 7> table_6_1{{{-1.3, -150.0},
+                                                               {-1.23, 120.0},
+                                                               {-1.376, -13.0},
+                                                               {-1.337, 40.0},
+                                                               {-1.55, -18.0},
+                                                               {-1.55, 2.5},
+                                                               {-1.0, 0.0}}};
+
+  /// Table 6-4 (thesis/rrc_k1207i_thresholds.csv), joints 1..6; joint 7 was not monitored.
+  static constexpr std::array<Threshold, 6> table_6_4{
+      {{213.20, 200.0}, {119.58, 100.0}, {60.90, 60.0}, {94.66, 90.0}, {8.64, 10.0}, {9.40, 10.0}}};
+};
+
 }  // namespace forcesense::robots

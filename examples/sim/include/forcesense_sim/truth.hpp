@@ -97,26 +97,14 @@ struct Friction {
   }
 };
 
-/// \brief Thesis Table 6-1 (shared/data/thesis/rrc_k1207i_torque_sensor_calibration.csv):
-/// gain [in lbf per count] and offset [in lbf] per joint; joint 7 is the table's placeholder.
-inline constexpr std::array<std::array<double, 2>, 7> table_6_1{{{-1.3, -150.0},
-                                                                 {-1.23, 120.0},
-                                                                 {-1.376, -13.0},
-                                                                 {-1.337, 40.0},
-                                                                 {-1.55, -18.0},
-                                                                 {-1.55, 2.5},
-                                                                 {-1.0, 0.0}}};
-
-/// \brief Thesis Table 6-4 (shared/data/thesis/rrc_k1207i_thresholds.csv): largest free-motion
-/// error and the chosen threshold [in lbf], joints 1..6 (joint 7 was not used).
-inline constexpr std::array<std::array<double, 2>, 6> table_6_4{
-    {{213.20, 200.0}, {119.58, 100.0}, {60.90, 60.0}, {94.66, 90.0}, {8.64, 10.0}, {9.40, 10.0}}};
+/// The thesis' tables, as published (robots/rrc_k1207i.hpp).
+using Thesis = robots::RrcK1207iThesis;
 
 /// \brief Table 6-1 in SI: gains [N m per count].
 inline JointVector true_gains() {
   JointVector g;
   for (std::size_t i = 0; i < 7; ++i) {
-    g(static_cast<Eigen::Index>(i)) = units::from_inlbf(table_6_1[i][0]);
+    g(static_cast<Eigen::Index>(i)) = units::from_inlbf(Thesis::table_6_1[i].gain_inlbf_per_count);
   }
   return g;
 }
@@ -125,7 +113,7 @@ inline JointVector true_gains() {
 inline JointVector true_offsets() {
   JointVector o;
   for (std::size_t i = 0; i < 7; ++i) {
-    o(static_cast<Eigen::Index>(i)) = units::from_inlbf(table_6_1[i][1]);
+    o(static_cast<Eigen::Index>(i)) = units::from_inlbf(Thesis::table_6_1[i].offset_inlbf);
   }
   return o;
 }
