@@ -3,43 +3,27 @@
 /// on an isolated wrench (stand-in for the library's threshold monitor) and the thesis'
 /// block-averaged joint torque residual test (stand-in for its collision detector). Each takes
 /// the sample's status, so a NaN, saturated, stale or faulted sample is a `sensor_fault`,
-/// never "ok". When the library's monitors exist, the programs call them instead of these.
+/// never "ok". These are the stateless minimum a bring-up tool needs; the library's full
+/// versions, with hysteresis, latching, debounce and motion-grown bands, are
+/// safety/threshold.hpp and safety/collision.hpp.
 #pragma once
 
 #include <cmath>
-#include <cstdint>
 #include <optional>
 #include <string>
-#include <string_view>
 
 #include <Eigen/Core>
 
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/core/status.hpp>
+#include <forcesense/safety/verdict.hpp>
 #include <forcesense/sensors/concepts.hpp>
 #include <forcesense/signal/filters.hpp>
 
 namespace forcesense::hardware {
 
-/// \brief What a check concluded (the verdict vocabulary of DESIGN.md §5).
-enum class Verdict : std::uint8_t { ok, contact, collision, sensor_fault };
-
-/// \brief Short name of a verdict.
-/// \param[in] v the verdict
-/// \note Real-time: noexcept, no allocation.
-constexpr std::string_view to_string(Verdict v) noexcept {
-  switch (v) {
-    case Verdict::ok:
-      return "ok";
-    case Verdict::contact:
-      return "contact";
-    case Verdict::collision:
-      return "collision";
-    case Verdict::sensor_fault:
-      return "sensor_fault";
-  }
-  return "unknown";
-}
+/// The library's verdict vocabulary (safety/verdict.hpp), used by the checks below.
+using forcesense::Verdict;
 
 /// \brief A verdict with the component that decided it.
 struct CheckResult {

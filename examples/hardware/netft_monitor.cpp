@@ -431,7 +431,7 @@ int main(int argc, char** argv) {
     ++cycles;
     ++counts[static_cast<int>(r.verdict)];
     if (first || r.verdict != shown) {
-      std::printf("t=%.3f s  verdict %s", now - t0, std::string(hw::to_string(r.verdict)).c_str());
+      std::printf("t=%.3f s  verdict %s", now - t0, std::string(fs::to_string(r.verdict)).c_str());
       if (r.verdict == hw::Verdict::sensor_fault) {
         std::printf(" (%s)", flag_text(status, c).c_str());
       } else if (r.component >= 0) {

@@ -189,7 +189,7 @@ int main(int argc, char** argv) {
     ++points;
     ++counts[static_cast<int>(r->verdict)];
     if (first || r->verdict != shown) {
-      std::printf("t=%.3f s  verdict %s", last_t, std::string(hw::to_string(r->verdict)).c_str());
+      std::printf("t=%.3f s  verdict %s", last_t, std::string(fs::to_string(r->verdict)).c_str());
       if (r->component >= 0) {
         std::printf(" (largest: joint %d at %.2f x its threshold)", r->component + 1, r->ratio);
       }
