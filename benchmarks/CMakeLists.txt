@@ -12,6 +12,12 @@ foreach(source IN LISTS sources)
 endforeach()
 set(FORCESENSE_BENCHMARK_TARGETS ${FORCESENSE_BENCHMARK_TARGETS} PARENT_SCOPE)
 
+# The scaling benchmarks' 24- and 48-link synthetic chains (minutes of compile time).
+option(FORCESENSE_BENCH_LONG_CHAINS "Also benchmark the 24- and 48-link synthetic chains" OFF)
+if(FORCESENSE_BENCH_LONG_CHAINS AND TARGET forcesense_bench_chain)
+  target_compile_definitions(forcesense_bench_chain PRIVATE FORCESENSE_BENCH_LONG_CHAINS=1)
+endif()
+
 # The Panda generated from its URDF (tests/data/urdf) beside the D-H Panda, when urdf_to_header
 # is built.
 if(TARGET urdf_to_header AND TARGET forcesense_bench_chain)

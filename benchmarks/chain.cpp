@@ -3,7 +3,8 @@
 // matrix (forcesense's composite-rigid-body algorithm, KDL's ChainDynParam::JntToMass), per
 // robot; and, for the growth with the number of links, Update, Jacobian, Gravity, RNEA and
 // MassMatrix on synthetic robots of 6, 12, 24 and 48 revolute links (support/synthetic_robots.hpp,
-// BM_<Kernel>/<library>/synthetic<n>).
+// BM_<Kernel>/<library>/synthetic<n>). The 24- and 48-link sets are built only with
+// -DFORCESENSE_BENCH_LONG_CHAINS=ON: fully unrolled, they cost minutes of compile time.
 //
 // Names: BM_<Kernel>/<library>/<robot>, e.g. BM_Gravity/forcesense/franka_panda and
 // BM_Gravity/kdl/franka_panda. Each forcesense kernel starts from q and includes the
@@ -370,8 +371,10 @@ int main(int argc, char** argv) {
   register_robot<fs::robots::FrankaPanda>();
   register_synthetic<6>();
   register_synthetic<12>();
+#if FORCESENSE_BENCH_LONG_CHAINS
   register_synthetic<24>();
   register_synthetic<48>();
+#endif
 #if FORCESENSE_HAVE_URDF_PANDA
   register_robot<fs::urdf_bench::FrankaPandaUrdf>();  // the same arm as axis rows from its URDF
 #endif

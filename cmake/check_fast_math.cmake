@@ -1,6 +1,9 @@
 # Checks that every public header refuses -ffast-math and -ffinite-math-only (run by CTest as
-# `fast_math_refused`): each header is preprocessed with the flag and must stop with the
-# config.hpp #error. Arguments: -DCXX=<compiler> -DROOT=<repo> -DEIGEN=<Eigen include dirs>.
+# `fast_math_refused`): each header is preprocessed with -ffast-math and must stop with the
+# config.hpp #error, which shows it reaches config.hpp; config.hpp alone is then preprocessed with
+# -ffinite-math-only, whose refusal every header reaching config.hpp shares (half the compiler
+# runs of checking both flags on every header). Arguments: -DCXX=<compiler> -DROOT=<repo>
+# -DEIGEN=<Eigen include dirs>.
 cmake_minimum_required(VERSION 3.23)
 set(base "${ROOT}/include/forcesense")
 file(GLOB_RECURSE headers RELATIVE "${ROOT}/include" "${base}/*.hpp")
@@ -10,7 +13,11 @@ foreach(dir IN LISTS EIGEN)
 endforeach()
 set(failed "")
 foreach(flag -ffast-math -ffinite-math-only)
-  foreach(h IN LISTS headers)
+  set(probe_headers "${headers}")
+  if(flag STREQUAL "-ffinite-math-only")
+    set(probe_headers forcesense/config.hpp)
+  endif()
+  foreach(h IN LISTS probe_headers)
     file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/fast_math_probe.cpp" "#include <${h}>\n")
     execute_process(
       COMMAND "${CXX}" -std=c++20 ${flag} ${includes} -E

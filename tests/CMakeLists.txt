@@ -39,6 +39,16 @@ foreach(area IN LISTS children)
   endif()
 endforeach()
 
+# The Monte Carlo and 10^8-sample tests spend minutes inside Eigen at -O0; the sanitized build
+# compiles their files (and the shared fits they call) at -O1, sanitizers still on.
+if(FORCESENSE_SANITIZE)
+  set_source_files_properties(
+    world/fitting_montecarlo_test.cpp world/fitting_test.cpp sensors/calibration_test.cpp
+    safety/observer_test.cpp safety/sensitivity_test.cpp isolation/payload_montecarlo_test.cpp
+    signal/filters_drift_test.cpp signal/filters_exact_test.cpp support/compiled_fits.cpp
+    PROPERTIES COMPILE_OPTIONS -O1)
+endif()
+
 # The serial and CAN bindings (examples/hardware/bus, added with examples/hardware by the
 # top-level CMakeLists.txt even when the examples are off).
 if(TARGET forcesense_hardware_tests AND TARGET forcesense_hardware_bus)
@@ -128,8 +138,11 @@ add_test(NAME include_direction_self_test
                  -P ${PROJECT_SOURCE_DIR}/cmake/check_includes.cmake)
 set_tests_properties(include_direction_self_test PROPERTIES
                      PASS_REGULAR_EXPRESSION "include direction: 3 breach\\(es\\) in 4 headers")
-get_target_property(forcesense_eigen_dirs Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
-add_test(NAME fast_math_refused
-         COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER} -DROOT=${PROJECT_SOURCE_DIR}
-                 "-DEIGEN=${forcesense_eigen_dirs}" -P ${PROJECT_SOURCE_DIR}/cmake/check_fast_math.cmake
-         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+# A compiler check: the sanitized build leaves it to the plain build.
+if(NOT FORCESENSE_SANITIZE)
+  get_target_property(forcesense_eigen_dirs Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+  add_test(NAME fast_math_refused
+           COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER} -DROOT=${PROJECT_SOURCE_DIR}
+                   "-DEIGEN=${forcesense_eigen_dirs}" -P ${PROJECT_SOURCE_DIR}/cmake/check_fast_math.cmake
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endif()

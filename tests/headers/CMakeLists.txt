@@ -1,7 +1,18 @@
 # Every header compiles on its own (one generated translation unit each), with exceptions off.
+# A module header (include/forcesense/<module>.hpp) is only includes of headers checked here one
+# by one; the umbrella forcesense.hpp includes every module header and is checked, which also
+# shows the headers compile together. So module headers the umbrella includes are skipped: each
+# costs the parse of its whole module.
+file(READ "${PROJECT_SOURCE_DIR}/include/forcesense/forcesense.hpp" umbrella)
 set(generated "")
 foreach(header IN LISTS FORCESENSE_HEADERS)
   string(REGEX REPLACE "^include/" "" include_path "${header}")
+  if(include_path MATCHES "^forcesense/[a-z_]+\\.hpp$" AND NOT include_path STREQUAL "forcesense/forcesense.hpp")
+    string(FIND "${umbrella}" "#include <${include_path}>" at)
+    if(at GREATER -1)
+      continue()
+    endif()
+  endif()
   string(MAKE_C_IDENTIFIER "${include_path}" stem)
   set(tu "${CMAKE_CURRENT_BINARY_DIR}/${stem}.cpp")
   set(content "#include <${include_path}>\n#include <${include_path}>  // include guard works\n")
