@@ -7,6 +7,13 @@
 // precomputed random configurations (joint limits) and samples; the result goes through
 // benchmark::DoNotOptimize; nothing allocates inside the timing loop.
 //
+// BM_IsolateCollision/JointTorque/K1207i/<spacing> times isolate_collision() (which link was hit,
+// where, with what force) on the K1207i's joint torques: a 30 N contact on links 3 to 7 plus
+// 0.2 N m noise per joint, against the capsule candidates of every link (radius 6 cm, an
+// assumption: no link diameters are published) at a 2 cm spacing (2395 candidates, the spacing
+// the Monte Carlo test uses) and a 4 cm spacing (690 candidates); the counter `candidates` says
+// how many. Cost is linear in the candidate count.
+//
 // Run: forcesense_bench_isolation_bench --benchmark_repetitions=5
 //      --benchmark_report_aggregates_only=true
 #include <cstddef>
@@ -14,7 +21,9 @@
 #include <vector>
 
 #include <forcesense/isolation/bias.hpp>
+#include <forcesense/isolation/collision.hpp>
 #include <forcesense/isolation/external.hpp>
+#include <forcesense/isolation/link_geometry.hpp>
 
 #include <benchmark/benchmark.h>
 
@@ -125,8 +134,65 @@ void BM_IsolateCycle_Skin100_K1207i(benchmark::State& s) {
   isolate_cycle(s, skin_workload(), k1207i());
 }
 
+// Residuals of a 30 N push at random surface candidates of links 3 to 7, with noise.
+struct CollisionWorkload {
+  explicit CollisionWorkload(double spacing) {
+    // 6 cm radius for every link: an assumption (see the file comment), as in the tests.
+    const auto caps =
+        fs::dh_link_capsules(ft::K1207i{}, {0.06, 0.06, 0.06, 0.06, 0.06, 0.06, 0.06});
+    candidates = *fs::capsule_candidates(*caps, spacing);
+    options.noise_sigma.setConstant(0.2);
+    std::mt19937 rng(20261215);
+    std::normal_distribution<double> noise(0.0, 0.2);
+    std::uniform_int_distribution<std::size_t> pick(0, candidates.size() - 1);
+    for (std::size_t k = 0; k < kStates; ++k) {
+      ft::K1207iState st;
+      (void)st.update(ft::random_joint_positions<ft::K1207i>(rng));
+      fs::ContactCandidate c = candidates[pick(rng)];
+      while (c.body < 3) {
+        c = candidates[pick(rng)];
+      }
+      const fs::Vector3 n = st.T_base_body(c.body).linear() * c.n_body;
+      ft::K1207i::JointVector r = joints.contact_map(st, c.body, c.p_body) * (-30.0 * n);
+      for (int i = 0; i < 7; ++i) {
+        r(i) += noise(rng);
+      }
+      states.push_back(st);
+      residuals.push_back(r);
+    }
+  }
+
+  ft::K1207iJoints joints = ft::k1207i_joints();
+  std::vector<fs::ContactCandidate> candidates;
+  fs::CollisionOptions<7> options;
+  std::vector<ft::K1207iState> states;
+  std::vector<ft::K1207i::JointVector> residuals;
+};
+
+void isolate_collision_bench(benchmark::State& bs, const CollisionWorkload& w) {
+  std::size_t k = 0;
+  for (auto _ : bs) {
+    auto r = fs::isolate_collision(w.joints, w.states[k], w.residuals[k], w.candidates, w.options);
+    benchmark::DoNotOptimize(r);
+    k = (k + 1) % kStates;
+  }
+  bs.counters["candidates"] = static_cast<double>(w.candidates.size());
+}
+
+void BM_IsolateCollision_K1207i_2cm(benchmark::State& s) {
+  static const CollisionWorkload w(0.02);
+  isolate_collision_bench(s, w);
+}
+
+void BM_IsolateCollision_K1207i_4cm(benchmark::State& s) {
+  static const CollisionWorkload w(0.04);
+  isolate_collision_bench(s, w);
+}
+
 }  // namespace
 
+BENCHMARK(BM_IsolateCollision_K1207i_2cm)->Name("BM_IsolateCollision/JointTorque/K1207i/2cm");
+BENCHMARK(BM_IsolateCollision_K1207i_4cm)->Name("BM_IsolateCollision/JointTorque/K1207i/4cm");
 BENCHMARK(BM_Isolate_JointTorque_K1207i)->Name("BM_Isolate/JointTorque/K1207i");
 BENCHMARK(BM_Isolate_SixAxis_Lwa3)->Name("BM_Isolate/SixAxis/Lwa3");
 BENCHMARK(BM_Isolate_Skin100_K1207i)->Name("BM_Isolate/Skin100/K1207i");

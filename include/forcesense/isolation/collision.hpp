@@ -27,14 +27,17 @@
 /// than a confident wrong answer.
 ///
 /// Rank limits (joint torque sensors). A contact on link k shows only in joints 1..k (the rows
-/// of later joints are zero), so links are told apart by the joints beyond the lower one: a
-/// contact on link k and one on link k+1 differ only in what joint k+1 reads. A contact on link
-/// 1 or 2 gives a map of rank 1 or 2: the force is determined only up to directions the sensors
-/// cannot see (`force_rank` says how many are seen). A wrist sensor sees only the tool; a skin
-/// reads only the normal force on the taxel under the point. Contacts near a joint, where the
-/// capsules of two links overlap, and contacts whose line of action passes near the later joint
-/// axes are ambiguous by nature; the gap test flags them.
-///
+/// of later joints are zero): k equations. The unknowns are the force's line of action and its
+/// magnitude, 5 numbers (moving the point along its line of action changes no torque; the point
+/// is where the line enters the surface, the push constraint picks the side). So on a 7-joint
+/// arm the point is determined only on links 5 to 7; on links 3 and 4 a whole family of points
+/// fits exactly and only the fit, not the point, is meaningful. A contact on link 1 or 2 gives a
+/// map of rank 1 or 2 (`force_rank`): the force is seen only in part. Links are told apart by
+/// the joints beyond the lower one: a contact on link k is explained by a point of link k+1 as
+/// soon as its line of action passes close to joint k+1's axis (within about
+/// `sigma * sqrt(min_gap_chi2) / |f|`). On short links with the next axis inside them (the
+/// K1207i's roll links 3 and 5) that is the common case, and the answer is "ambiguous". A wrist
+/// sensor sees only the tool; a skin reads only the normal force on the taxel under the point.
 /// \code
 ///   const auto ext = forcesense::isolate(joints, state, sample, payload, bias);
 ///   const auto hit = forcesense::isolate_collision(joints, state, ext.value, candidates, opts);
@@ -42,8 +45,9 @@
 ///   else if (hit.confident) { report(hit.body, hit.point_base, hit.force); }
 ///   else { std::puts(hit.reason); }                  // within the noise, ambiguous, poor fit
 /// \endcode
-/// Cost: one contact map and one 3x3 symmetric eigen-decomposition per candidate (plus a 2x2
-/// one when the free solution pulls); see benchmarks/isolation_bench.cpp.
+/// Cost: one contact map and one 3x3 solve per candidate (pivoted Cholesky; an eigen-decomposition
+/// when the map is nearly rank-deficient; a 2x2 one more when the free solution pulls); see
+/// benchmarks/isolation_bench.cpp.
 #pragma once
 
 #include <array>
@@ -52,6 +56,7 @@
 #include <limits>
 #include <span>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
@@ -120,6 +125,9 @@ namespace detail {
 /// Relative eigenvalue below which a direction of the normal matrix counts as unobservable.
 inline constexpr double collision_rank_tol = 1e-10;
 
+/// Reciprocal condition estimate above which the normal matrix is solved by Cholesky.
+inline constexpr double collision_ldlt_rcond = 1e-8;
+
 /// A force and its whitened chi2.
 struct ForceFit {
   Vector3 f = Vector3::Zero();
@@ -134,13 +142,21 @@ inline ForceFit fit_force(const Matrix3& H,
                           const Vector3& n,
                           bool push_only) noexcept {
   ForceFit out;
-  const Eigen::SelfAdjointEigenSolver<Matrix3> es(H);
-  const Vector3& lam = es.eigenvalues();  // ascending
-  const double tol = collision_rank_tol * lam(2);
-  for (int i = 0; i < 3; ++i) {
-    if (lam(i) > tol && lam(i) > 0.0) {
-      out.f += es.eigenvectors().col(i) * (es.eigenvectors().col(i).dot(g) / lam(i));
-      ++out.rank;
+  // Well-conditioned (the common case): a pivoted Cholesky solve. Otherwise the minimum-norm
+  // solution from the eigen-decomposition, dropping the unobservable directions.
+  const Eigen::LDLT<Matrix3> ldlt(H);
+  if (ldlt.info() == Eigen::Success && ldlt.isPositive() && ldlt.rcond() > collision_ldlt_rcond) {
+    out.f = ldlt.solve(g);
+    out.rank = 3;
+  } else {
+    const Eigen::SelfAdjointEigenSolver<Matrix3> es(H);
+    const Vector3& lam = es.eigenvalues();  // ascending
+    const double tol = collision_rank_tol * lam(2);
+    for (int i = 0; i < 3; ++i) {
+      if (lam(i) > tol && lam(i) > 0.0) {
+        out.f += es.eigenvectors().col(i) * (es.eigenvectors().col(i).dot(g) / lam(i));
+        ++out.rank;
+      }
     }
   }
   if (push_only && out.f.dot(n) > 0.0) {
