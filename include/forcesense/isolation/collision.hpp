@@ -70,8 +70,9 @@ namespace forcesense {
 
 /// \brief Settings of `isolate_collision`.
 ///
-/// The noise has no default: estimate it from the data (the standard deviation of the residual
-/// of each component at rest without contact, e.g. with `RunningStats` of core/statistics.hpp).
+/// The noise has no default: estimate it from the data, as the standard deviation of each
+/// residual component at rest without contact (e.g. `BiasState::noise` of a tare,
+/// isolation/bias.hpp; a zero there, a quantised reading, must be raised to the resolution).
 /// \tparam N number of measurement components (`S::size`)
 template <int N>
 struct CollisionOptions {
