@@ -11,5 +11,6 @@
 #include <forcesense/chain/ik.hpp>
 #include <forcesense/chain/kinematics.hpp>
 #include <forcesense/chain/mass_matrix.hpp>
+#include <forcesense/chain/motion.hpp>
 #include <forcesense/chain/payload.hpp>
 #include <forcesense/chain/state.hpp>

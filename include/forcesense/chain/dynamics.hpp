@@ -230,7 +230,7 @@ template <class ChainT>
 }
 
 /// \brief Recursive Newton-Euler inverse dynamics: `tau = M(q) qdd + C(q, qd) qd + g(q)`, with a
-/// point-mass payload on the tool.
+/// rigid-body payload on the tool.
 ///
 /// Craig's iterative Newton-Euler formulation, every vector in the frame of its link, so that
 /// inertia tensors, CoGs and the D-H offsets `r_i = (a_{i-1}, -sin(alpha_{i-1}) d_i,
@@ -246,15 +246,17 @@ template <class ChainT>
 /// `N_i = I_i wd_i + w_i x I_i w_i` (zero for point masses). Backward pass, moments about the
 /// frame origins: `f_i = R_{i+1} f_{i+1} + F_i`, `n_i = R_{i+1} n_{i+1} + r_{i+1} x R_{i+1}
 /// f_{i+1} + N_i + c_i x F_i`; revolute `tau_i = z . n_i`, prismatic `tau_i = z . f_i`. The
-/// payload adds its force and moment to the last link. With `qd = qdd = 0` this equals
-/// `gravity_torques`.
+/// payload adds its force `m a_c` and its moment `c x F + I wd + w x I w` (its inertia about the
+/// CoG, `Payload::inertia_cog`, turned from tool axes; zero for a point mass) to the last link.
+/// With `qd = qdd = 0` this equals `gravity_torques`.
 /// \param[in]  s       an updated state (supplies q)
 /// \param[in]  qd      joint velocities (dim dof) [rad/s or m/s]
 /// \param[in]  qdd     joint accelerations (dim dof) [rad/s^2 or m/s^2]
 /// \param[in]  g_base  gravitational acceleration in base frame 0 [m/s^2]
-/// \param[in]  payload point mass on the tool (CoG in the tool frame)
+/// \param[in]  payload rigid body on the tool (mass, CoG in the tool frame, inertia about the CoG)
 /// \param[out] tau     joint torques (dim dof) [N m or N]; all NaN on failure
-/// \return false (tau all NaN) when `s` is invalid or an input is not finite
+/// \return false (tau all NaN) when `s` is invalid or an input (the payload's inertia included)
+///         is not finite
 /// \note Real-time: noexcept, no allocation. Source: Craig, *Introduction to Robotics*, ch. 6,
 ///       section 6.5, iterative Newton-Euler formulation.
 template <class ChainT>
@@ -270,7 +272,8 @@ template <class ChainT>
   using detail::V3;
   constexpr auto n = static_cast<std::size_t>(ChainT::dof);
   if (!s.valid() || !detail::all_finite(qd.data(), n) || !detail::all_finite(qdd.data(), n) ||
-      !detail::all_finite(g_base.data(), 3) || !detail::payload_finite(payload)) {
+      !detail::all_finite(g_base.data(), 3) || !detail::payload_finite(payload) ||
+      !detail::all_finite(payload.inertia_cog.data(), 9)) {
     return detail::fail(tau);
   }
   const auto& poses = s.poses();
@@ -347,12 +350,28 @@ template <class ChainT>
   // The payload rides on the last link: its CoG in frame n, then its force and moment about o_n.
   V3 f{0.0, 0.0, 0.0};
   V3 h{0.0, 0.0, 0.0};
-  if (payload.mass != 0.0) {
+  // With an inertia tensor, its moment about the CoG, I wd + w x I w, is formed in tool axes.
+  const Matrix3& I_cog = payload.inertia_cog;
+  const bool payload_rotates = !I_cog.isZero(0.0);
+  if (payload.mass != 0.0 || payload_rotates) {
     const FrameView last{poses[n].data()};
-    const V3 c_base = FrameView{poses[n + 2].data()}.point(detail::load3(payload.cog_tool.data()));
+    const FrameView tool{poses[n + 2].data()};
+    const V3 c_base = tool.point(detail::load3(payload.cog_tool.data()));
     const V3 c = last.unrotate(c_base - last.origin());
     f = payload.mass * (a + cross(wd, c) + cross(w, cross(w, c)));
     h = cross(c, f);
+    if (payload_rotates) {
+      const std::array<double, 6> I{I_cog(0, 0),
+                                    I_cog(1, 1),
+                                    I_cog(2, 2),
+                                    0.5 * (I_cog(0, 1) + I_cog(1, 0)),
+                                    0.5 * (I_cog(0, 2) + I_cog(2, 0)),
+                                    0.5 * (I_cog(1, 2) + I_cog(2, 1))};
+      const V3 w_tool = tool.unrotate(last.rotate(w));
+      const V3 wd_tool = tool.unrotate(last.rotate(wd));
+      const V3 n_tool = detail::sym_mul(I, wd_tool) + cross(w_tool, detail::sym_mul(I, w_tool));
+      h += last.unrotate(tool.rotate(n_tool));
+    }
   }
 
   // Backward pass: f_i = R f_{i+1} + F_i, n_i = R n_{i+1} + r_{i+1} x R f_{i+1} + N_i + c_i x F_i.

@@ -14,8 +14,22 @@
 ///   use(ext.value);                      // [N, N·m] in the sensor frame
 /// \endcode
 ///
-/// Quasi-static: `internal()` holds the weights only, so the result also contains the inertial
-/// and friction forces of a moving arm (the motion terms are not modelled here).
+/// Two forms. The quasi-static `isolate(sensor, state, sample, payload, bias)` subtracts the
+/// weights only (`internal(state, payload)`), so for a moving arm its result also holds the
+/// inertial and friction forces. The in-motion `isolate(sensor, state, motion, sample, payload,
+/// bias)` takes the cycle's q̇ and q̈ (`Motion<N>`) and subtracts `internal(state, motion,
+/// payload)`, the weights plus the inertial forces of everything the sensor carries (joint
+/// torques: the rigid-body inverse dynamics with the payload as a rigid body; wrist: the
+/// downstream bodies' inertial wrench at the sensor); it compiles for policies that model
+/// motion (`ModelsMotion`: the wrist and the joint torque sensors, not the skin, on which no
+/// internal force presses). For joint torque sensors a `JointFriction` model may be subtracted
+/// too. The accuracy of the in-motion result is that of q̇, q̈ and of the mass model: an error
+/// δq̈ leaves about `M(q) δq̈` in the joint torques.
+///
+/// \code
+///   const forcesense::Motion<7> motion{qd, qdd};                      // [rad/s], [rad/s²]
+///   const auto ext = forcesense::isolate(joints, state, motion, sample, payload, bias, friction);
+/// \endcode
 #pragma once
 
 #include <cmath>
@@ -25,7 +39,9 @@
 #include <Eigen/Core>
 
 #include <forcesense/chain/dynamics.hpp>
+#include <forcesense/chain/motion.hpp>
 #include <forcesense/core/health.hpp>
+#include <forcesense/isolation/friction.hpp>
 #include <forcesense/sensors/concepts.hpp>
 
 namespace forcesense {
@@ -50,6 +66,36 @@ namespace detail {
 /// True when `payload` is finite and its mass >= 0.
 inline bool payload_valid(const Payload& payload) noexcept {
   return std::isfinite(payload.mass) && payload.mass >= 0.0 && payload.cog_tool.allFinite();
+}
+
+/// The checks every `isolate()` makes before it predicts anything: the sample's flags, the
+/// state, the bias and the payload.
+template <class S, class State>
+HealthFlags isolation_checks(const S& sensor,
+                             const State& state,
+                             const typename S::Sample& sample,
+                             const Payload& payload,
+                             const typename S::Measurement& bias) noexcept {
+  HealthFlags health = sensor.check(sample);
+  if (!state.valid()) {
+    health.set(HealthFlag::invalid_state);
+  }
+  if (!bias.allFinite() || !payload_valid(payload)) {
+    health.set(HealthFlag::invalid_input);
+  }
+  return health;
+}
+
+/// Stores `v` in `out` when it is finite; otherwise flags the first bad component.
+template <class M>
+void isolation_result(Isolated<M>& out, const M& v) noexcept {
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    if (!std::isfinite(v(i))) {
+      out.health.set(HealthFlag::not_finite, static_cast<int>(i));
+      return;
+    }
+  }
+  out.value = v;
 }
 
 }  // namespace detail
@@ -81,24 +127,89 @@ template <class S, class State>
     const Payload& payload,
     const typename S::Measurement& bias) noexcept {
   Isolated<typename S::Measurement> out;
-  out.health = sensor.check(sample);
-  if (!state.valid()) {
-    out.health.set(HealthFlag::invalid_state);
+  out.health = detail::isolation_checks(sensor, state, sample, payload, bias);
+  if (!out.health.ok()) {
+    return out;
   }
-  if (!bias.allFinite() || !detail::payload_valid(payload)) {
+  detail::isolation_result<typename S::Measurement>(
+      out, sample.value - bias - sensor.internal(state, payload));
+  return out;
+}
+
+/// \brief The external part of one reading taken while the chain moves: `sample.value - bias -
+/// sensor.internal(state, motion, payload)`, for any policy that models motion.
+///
+/// Faults as the quasi-static `isolate()`, and `invalid_input` also when the motion is not
+/// finite or the payload's inertia is not finite. With `motion` at rest it equals the
+/// quasi-static result.
+/// \param[in] sensor  the sensor policy (`ModelsMotion`)
+/// \param[in] state   chain state of this cycle (updated from the joint vector of the sample)
+/// \param[in] motion  q̇ [rad/s] and q̈ [rad/s²] of this cycle
+/// \param[in] sample  the reading, in the policy's units and frame
+/// \param[in] payload rigid body held at the tool frame: mass [kg], CoG [m] and inertia about
+///                    the CoG [kg·m²] in the tool frame
+/// \param[in] bias    the reading's offset (from a tare, `Bias::at()`), policy units
+/// \return the external part and its health
+/// \note Real-time: noexcept, no allocation.
+template <class S, class State>
+  requires ModelsMotion<S, State>
+
+[[nodiscard]] Isolated<typename S::Measurement> isolate(
+    const S& sensor,
+    const State& state,
+    const Motion<State::dof>& motion,
+    const typename S::Sample& sample,
+    const Payload& payload,
+    const typename S::Measurement& bias) noexcept {
+  Isolated<typename S::Measurement> out;
+  out.health = detail::isolation_checks(sensor, state, sample, payload, bias);
+  if (!motion.finite() || !payload.inertia_cog.allFinite()) {
     out.health.set(HealthFlag::invalid_input);
   }
   if (!out.health.ok()) {
     return out;
   }
-  const typename S::Measurement v = sample.value - bias - sensor.internal(state, payload);
-  for (Eigen::Index i = 0; i < v.size(); ++i) {
-    if (!std::isfinite(v(i))) {
-      out.health.set(HealthFlag::not_finite, static_cast<int>(i));
-      return out;
-    }
+  detail::isolation_result<typename S::Measurement>(
+      out, sample.value - bias - sensor.internal(state, motion, payload));
+  return out;
+}
+
+/// \brief The in-motion `isolate()` for joint torque sensors, with joint friction also removed:
+/// `sample.value - bias - sensor.internal(state, motion, payload) - friction.torque(motion.qd)`.
+///
+/// Faults as the in-motion `isolate()`, and `invalid_input` also when the friction model is not
+/// `valid()`.
+/// \param[in] sensor   the joint torque sensor policy (`JointTorqueArray` and `ModelsMotion`)
+/// \param[in] state    chain state of this cycle
+/// \param[in] motion   q̇ [rad/s] and q̈ [rad/s²] of this cycle
+/// \param[in] sample   the joint torques read [N·m]
+/// \param[in] payload  rigid body held at the tool frame (mass, CoG, inertia)
+/// \param[in] bias     the readings' offsets [N·m]
+/// \param[in] friction Coulomb and viscous friction seen by the sensors (isolation/friction.hpp)
+/// \return the external part and its health
+/// \note Real-time: noexcept, no allocation.
+template <class S, class State>
+  requires ModelsMotion<S, State> && JointTorqueArray<S, State>
+
+[[nodiscard]] Isolated<typename S::Measurement> isolate(
+    const S& sensor,
+    const State& state,
+    const Motion<State::dof>& motion,
+    const typename S::Sample& sample,
+    const Payload& payload,
+    const typename S::Measurement& bias,
+    const JointFriction<State::dof>& friction) noexcept {
+  Isolated<typename S::Measurement> out;
+  out.health = detail::isolation_checks(sensor, state, sample, payload, bias);
+  if (!motion.finite() || !payload.inertia_cog.allFinite() || !friction.valid()) {
+    out.health.set(HealthFlag::invalid_input);
   }
-  out.value = v;
+  if (!out.health.ok()) {
+    return out;
+  }
+  detail::isolation_result<typename S::Measurement>(
+      out,
+      sample.value - bias - sensor.internal(state, motion, payload) - friction.torque(motion.qd));
   return out;
 }
 

@@ -1,6 +1,6 @@
 /// \file
 /// \brief Sensor-policy concepts: `ForceSensor` and its refinements `SixAxisSensor`,
-/// `JointTorqueArray` and `ContactSkin` (DESIGN.md §4, STYLE.md §3.3).
+/// `JointTorqueArray`, `ContactSkin` and `ModelsMotion` (DESIGN.md §4, STYLE.md §3.3).
 ///
 /// A sensor policy tells the generic algorithms (isolation, collision detection, thresholds,
 /// sensitivity) three things about one kind of sensor, and nothing else:
@@ -45,6 +45,7 @@
 
 #include <Eigen/Core>
 
+#include <forcesense/chain/motion.hpp>
 #include <forcesense/chain/payload.hpp>
 #include <forcesense/core/health.hpp>
 #include <forcesense/core/spatial.hpp>
@@ -116,6 +117,17 @@ template <class S, class State>
 concept PredictsInternal = requires(const S& s, const State& state, const Payload& payload) {
   { s.internal(state, payload) } -> std::same_as<typename S::Measurement>;
   requires noexcept(s.internal(state, payload));
+};
+
+/// `s.internal(state, motion, payload)` predicts the reading of internal sources while the chain
+/// moves (`Motion<State::dof>`), `noexcept`.
+template <class S, class State>
+concept PredictsMotion = requires(const S& s,
+                                  const State& state,
+                                  const Motion<State::dof>& motion,
+                                  const Payload& payload) {
+  { s.internal(state, motion, payload) } -> std::same_as<typename S::Measurement>;
+  requires noexcept(s.internal(state, motion, payload));
 };
 
 /// `s.contact_map(state, body, p_body)` gives the map of a force at a body point, `noexcept`.
@@ -206,5 +218,21 @@ concept JointTorqueArray = ForceSensor<S, State> && detail::PerJointReading<S, S
 /// when pushed inward, against its outward normal).
 template <class S, class State>
 concept ContactSkin = ForceSensor<S, State> && detail::TaxelGeometry<S>;
+
+/// \brief A `ForceSensor` that also models what the internal sources produce while the chain
+/// moves: the weights plus the inertial forces of everything it carries.
+///
+/// Adds: `s.internal(state, motion, payload) -> S::Measurement`, `noexcept`, for a
+/// `Motion<State::dof>` (q̇, q̈ of this cycle): the reading without contacts at that motion
+/// (joint torques: the rigid-body inverse dynamics; wrist: the downstream bodies' weights minus
+/// their mass times acceleration, moved to the sensor). Semantic requirements: with
+/// `motion.qd = motion.qdd = 0` it equals `internal(state, payload)`; all NaN when
+/// `!state.valid()`, the motion is not finite or the payload (inertia included) is not finite.
+/// The skin does not model it: no weight or inertial force of the arm presses on a taxel (its
+/// `internal` is zero at rest and in motion alike), so the quasi-static `isolate()` is already
+/// exact for it, and the in-motion `isolate()` does not compile for it rather than suggest a
+/// motion model that does not exist.
+template <class S, class State>
+concept ModelsMotion = ForceSensor<S, State> && detail::PredictsMotion<S, State>;
 
 }  // namespace forcesense

@@ -7,7 +7,8 @@
 /// what a joint torque sensor reads while the arm is still (shared/data/robots/rrc_k1207i.md;
 /// thesis eq. 5-1 calibrates the sensors to this model torque). With the manipulator equation
 /// `M(q) qdd + C(q, qd) qd + g(q) = tau + J_p^T f_ext`, at rest `tau = g(q) - J_p^T f_ext`:
-///   - `internal(state, payload)` is `g(q)` with the payload, the chain's `gravity_torques`;
+///   - `internal(state, payload)` is `g(q)` with the payload, the chain's `gravity_torques`; in
+///     motion, `internal(state, motion, payload)` is the full inverse dynamics (`ModelsMotion`);
 ///   - `contact_map(state, body, p)` is `-J_p^T`, the change a contact force `f` [N, base axes]
 ///     at the point causes: the actuators push back against it. Joints beyond the contact body
 ///     have zero rows (their columns of `J_p` are zero). Note the minus sign: a residual
@@ -24,6 +25,7 @@
 #include <forcesense/chain/chain.hpp>
 #include <forcesense/chain/dynamics.hpp>
 #include <forcesense/chain/kinematics.hpp>
+#include <forcesense/chain/motion.hpp>
 #include <forcesense/chain/state.hpp>
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/core/status.hpp>
@@ -84,6 +86,31 @@ class JointTorqueSensors {
     Measurement tau;
     if (!state.valid() || !std::isfinite(payload.mass) || !payload.cog_tool.allFinite() ||
         !gravity_torques(state, state.chain().gravity_base(), payload, tau)) {
+      return Measurement::Constant(std::numeric_limits<double>::quiet_NaN());
+    }
+    return tau;
+  }
+
+  /// \brief What the joints read without contacts while the arm moves: the rigid-body inverse
+  /// dynamics `M(q) q̈ + C(q, q̇) q̇ + g(q)` of the chain with the payload as a rigid body on the
+  /// tool (the chain's `inverse_dynamics`), gravity `state.chain().gravity_base()`.
+  ///
+  /// Friction is not a rigid-body term and is not included: pass a `JointFriction` to the
+  /// in-motion `isolate()`. With `motion.qd = motion.qdd = 0` this equals `internal(state,
+  /// payload)`.
+  /// \param[in] state   chain state of this cycle (supplies q)
+  /// \param[in] motion  joint velocities [rad/s] and accelerations [rad/s²] of this cycle
+  /// \param[in] payload mass [kg], CoG in the tool frame [m], inertia about the CoG [kg·m²]
+  /// \return tau [N·m]; all NaN (fail-safe) when `!state.valid()`, the motion is not finite or
+  ///         the payload (its inertia included) is not finite
+  /// \note Real-time: noexcept, no allocation. Craig ch. 6 (iterative Newton-Euler).
+  [[nodiscard]] Measurement internal(const State& state,
+                                     const Motion<size>& motion,
+                                     const Payload& payload) const noexcept {
+    Measurement tau;
+    if (!state.valid() || !motion.finite() ||
+        !inverse_dynamics(state, motion.qd, motion.qdd, state.chain().gravity_base(), payload,
+                          tau)) {
       return Measurement::Constant(std::numeric_limits<double>::quiet_NaN());
     }
     return tau;

@@ -32,6 +32,7 @@
 
 #include <forcesense/chain/chain.hpp>
 #include <forcesense/chain/dynamics.hpp>
+#include <forcesense/chain/motion.hpp>
 #include <forcesense/chain/state.hpp>
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/core/status.hpp>
@@ -61,9 +62,14 @@ inline constexpr SixAxisRange ati_gamma_us_30_100{
 
 /// \brief Mass carried by the sensor between itself and the chain's tool frame (hand, gripper,
 /// adapter plates): its weight is part of `internal()`.
+///
+/// The inertia tensor is read only by the in-motion `internal(state, motion, payload)`; it
+/// defaults to zero (a point mass), so `ToolLoad{mass, cog}` keeps its meaning.
 struct ToolLoad {
-  double mass = 0.0;                     ///< [kg], >= 0
-  Vector3 cog_sensor = Vector3::Zero();  ///< centre of gravity, in the sensor frame [m]
+  double mass = 0.0;                      ///< [kg], >= 0
+  Vector3 cog_sensor = Vector3::Zero();   ///< centre of gravity, in the sensor frame [m]
+  Matrix3 inertia_cog = Matrix3::Zero();  ///< inertia about the CoG, sensor axes [kg·m²],
+                                          ///< symmetric; zero: a point mass
 };
 
 /// \brief Maps an ATI Net F/T RDT status word to sample flags.
@@ -159,6 +165,12 @@ class SixAxisWrist {
                         "six-axis sensor: tool mass must be finite and >= 0 [kg] and its CoG "
                         "finite [m, sensor frame]");
     }
+    if (!tool.inertia_cog.allFinite() ||
+        !(tool.inertia_cog - tool.inertia_cog.transpose()).isZero(1e-12)) {
+      return make_error(Errc::invalid_argument,
+                        "six-axis sensor: tool inertia must be finite and symmetric [kg m^2, "
+                        "about the CoG, sensor axes]");
+    }
     SixAxisWrist s;
     s.mount_ = mount_body;
     s.T_body_sensor_ = T_body_sensor;
@@ -241,6 +253,105 @@ class SixAxisWrist {
     }
     Measurement out;
     out << f, n;
+    return out;
+  }
+
+  /// \brief What the downstream bodies produce in the reading while the chain moves: for each
+  /// of them (the tool, the payload, the links beyond the mounting body) its weight minus its
+  /// rate of change of momentum, `m (g - a_c)` at its CoG and the moment `-(I ω̇ + ω × I ω)`,
+  /// moved to the sensor origin in sensor axes.
+  ///
+  /// This is the wrench the downstream subsystem exerts on the sensor by Newton-Euler (the
+  /// sensor reads what it must supply, with the sign of `internal(state, payload)`), and equals
+  /// it when `motion.qd = motion.qdd = 0`. Accelerations come from one forward pass in base axes
+  /// over the joints: revolute `ω_j = ω_{j-1} + z_j q̇_j`, `ω̇_j = ω̇_{j-1} + ω_{j-1} × z_j q̇_j +
+  /// z_j q̈_j`; the origin `o_j` of frame j, a point of link j-1, accelerates as `a_j = a_{j-1} +
+  /// ω̇_{j-1} × r + ω_{j-1} × (ω_{j-1} × r)`, `r = o_j - o_{j-1}`, plus `2 ω_{j-1} × z_j q̇_j +
+  /// z_j q̈_j` for a prismatic joint (whose ω does not change). Inertias are the links'
+  /// (`LinkMass`, point masses when `has_inertia` is false), the tool's (`ToolLoad::inertia_cog`,
+  /// fixed to the mounting body) and the payload's (`Payload::inertia_cog`, fixed to the tool).
+  /// \param[in] state   chain state of this cycle (supplies q)
+  /// \param[in] motion  joint velocities [rad/s] and accelerations [rad/s²] of this cycle
+  /// \param[in] payload mass [kg] at the tool frame, CoG in the tool frame [m], inertia about the
+  ///                    CoG, tool axes [kg·m²]
+  /// \return [f; n] in the sensor frame [N, N·m]; all NaN (fail-safe) when `!state.valid()`, the
+  ///         motion is not finite or the payload (inertia included) is not finite
+  /// \note Real-time: noexcept, no allocation. Craig ch. 6 (Newton-Euler of the bodies beyond
+  ///       the sensor).
+  [[nodiscard]] Measurement internal(const State& state,
+                                     const Motion<ChainT::dof>& motion,
+                                     const Payload& payload) const noexcept {
+    if (!state.valid() || !motion.finite() || !std::isfinite(payload.mass) ||
+        !payload.cog_tool.allFinite() || !payload.inertia_cog.allFinite()) {
+      return Measurement::Constant(std::numeric_limits<double>::quiet_NaN());
+    }
+    using Robot = typename ChainT::RobotType;
+    constexpr int n = ChainT::dof;
+    const Vector3 g = state.chain().gravity_base();
+    const Isometry3 T_bs = T_base_sensor(state);
+    const Vector3 p_s = T_bs.translation();
+    // Sums, base axes: the force the sensor supplies to the downstream bodies and its moment
+    // about the sensor origin.
+    Vector3 f = Vector3::Zero();
+    Vector3 m = Vector3::Zero();
+    // Kinematics of the current link: angular velocity and acceleration, the acceleration of
+    // its frame origin o (gravity excluded).
+    Vector3 w = Vector3::Zero();
+    Vector3 wd = Vector3::Zero();
+    Vector3 a = Vector3::Zero();
+    Vector3 o = Vector3::Zero();
+    const auto add = [&](double mass, const Vector3& cog, const Matrix3& R, const Matrix3& I) {
+      const Vector3 r = cog - o;
+      const Vector3 F = mass * (a + wd.cross(r) + w.cross(w.cross(r)) - g);
+      f += F;
+      m += (cog - p_s).cross(F);
+      if (!I.isZero(0.0)) {
+        const Matrix3 I_base = R * I * R.transpose();
+        m += I_base * wd + w.cross(I_base * w);
+      }
+    };
+    const auto add_tool = [&] {
+      add(tool_.mass, T_bs * tool_.cog_sensor, T_bs.linear(), tool_.inertia_cog);
+    };
+    if (mount_ == 0) {
+      add_tool();
+    }
+    for (int j = 1; j <= n; ++j) {
+      const auto k = static_cast<std::size_t>(j - 1);
+      const Vector3 z = state.axis_base(j);
+      const Vector3 o_j = state.origin_base(j);
+      const Vector3 r = o_j - o;
+      a += wd.cross(r) + w.cross(w.cross(r));
+      const double qd = motion.qd(j - 1);
+      const double qdd = motion.qdd(j - 1);
+      if (Robot::links[k].type == JointType::revolute) {
+        wd += w.cross(z) * qd + z * qdd;
+        w += z * qd;
+      } else {
+        a += 2.0 * qd * w.cross(z) + z * qdd;
+      }
+      o = o_j;
+      if (j == mount_ || (j == n && mount_ == ChainT::flange)) {
+        add_tool();
+      }
+      if (j > mount_) {
+        const LinkMass& lm = Robot::masses[k];
+        Matrix3 I = Matrix3::Zero();
+        if (lm.has_inertia) {
+          I << lm.inertia[0], lm.inertia[3], lm.inertia[4], lm.inertia[3], lm.inertia[1],
+              lm.inertia[5], lm.inertia[4], lm.inertia[5], lm.inertia[2];
+        }
+        if (lm.mass != 0.0 || !I.isZero(0.0)) {
+          add(lm.mass, state.cog_base(j), state.T_base_body(j).linear(), I);
+        }
+      }
+    }
+    const Isometry3& T_bt = state.T_base_body(ChainT::tool);
+    add(payload.mass, T_bt * payload.cog_tool, T_bt.linear(),
+        0.5 * (payload.inertia_cog + payload.inertia_cog.transpose()));
+    const Matrix3 R_sb = T_bs.linear().transpose();
+    Measurement out;
+    out << -(R_sb * f), -(R_sb * m);
     return out;
   }
 
