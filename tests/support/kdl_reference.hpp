@@ -17,7 +17,8 @@
 // so link i's inertia goes into its joint segment unchanged. The chain then takes the robot's
 // `base` row (when the description has one) first, and after the last joint the flange row, the
 // tool transform chain.T_flange_tool and, when the payload has mass, a fixed payload segment
-// carrying the payload's inertia (a point mass at its CoG in the tool frame). The mount
+// carrying the payload's inertia (its mass at its CoG in the tool frame with its inertia tensor
+// about the CoG, tool axes). The mount
 // T_world_base is not part of the KDL chain: KDL's base is D-H frame 0 (forcesense body 0).
 //
 // Axis rows (chain/axis_link.hpp, URDF joints) map the same way with fixed = the row's origin,
@@ -219,7 +220,11 @@ KdlModel make_kdl_model(const ChainT& arm, const Payload& payload, KdlLayout lay
   const auto count = [&m] { return static_cast<int>(m.chain.getNrOfSegments()); };
   const KDL::Frame flange = dh_row(Robot::flange, 0.0);
   const KDL::Frame tool = to_kdl(arm.T_flange_tool);
-  const KDL::RigidBodyInertia payload_inertia(payload.mass, to_kdl(payload.cog_tool));
+  const Matrix3& Ip = payload.inertia_cog;
+  const KDL::RigidBodyInertia payload_inertia(
+      payload.mass, to_kdl(payload.cog_tool),
+      KDL::RotationalInertia(Ip(0, 0), Ip(1, 1), Ip(2, 2), Ip(0, 1), Ip(0, 2), Ip(1, 2)));
+  const bool has_payload = payload.mass > 0.0 || !Ip.isZero(0.0);
   const KDL::Joint fixed(KDL::Joint::Fixed);
 
   if (layout == KdlLayout::split) {
@@ -237,7 +242,7 @@ KdlModel make_kdl_model(const ChainT& arm, const Payload& payload, KdlLayout lay
     m.segments[static_cast<std::size_t>(ChainT::flange)] = count();
     m.chain.addSegment(KDL::Segment(fixed, tool));
     m.segments[static_cast<std::size_t>(ChainT::tool)] = count();
-    if (payload.mass > 0.0) {
+    if (has_payload) {
       m.chain.addSegment(KDL::Segment(fixed, KDL::Frame::Identity(), payload_inertia));
     }
     return m;
@@ -252,7 +257,7 @@ KdlModel make_kdl_model(const ChainT& arm, const Payload& payload, KdlLayout lay
     const bool last = i + 1 == dof;
     const KDL::Frame next = last ? flange * tool : dh_fixed_part(Robot::links[k + 1]);
     KDL::RigidBodyInertia inertia = next.Inverse() * to_kdl(Robot::masses[k]);
-    if (last && payload.mass > 0.0) {
+    if (last && has_payload) {
       inertia = inertia + payload_inertia;
     }
     m.chain.addSegment(

@@ -6,8 +6,10 @@
 /// link, so that CoGs, inertia tensors and the D-H offsets `r_i = (a_{i-1}, -sin(alpha_{i-1}) d_i,
 /// cos(alpha_{i-1}) d_i)` are compile-time constants, a change of frame is
 /// `R_i = RotX(alpha_{i-1}) RotZ(theta_i)` with cos and sin of theta_i from the state, and the
-/// loops over the links are unrolled at compile time. A point-mass payload rides on the tool, as
-/// in `inverse_dynamics`; links with `has_inertia == false` are point masses at their CoG.
+/// loops over the links are unrolled at compile time. A point-mass payload rides on the tool
+/// (its mass and CoG; `Payload::inertia_cog` is not read here, unlike `inverse_dynamics`, so the
+/// two agree for point-mass payloads); links with `has_inertia == false` are point masses at their
+/// CoG.
 ///
 /// `C` is the Christoffel-symbol Coriolis matrix, `C_ij = sum_k c_ijk qd_k` with
 /// `c_ijk = (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) / 2`, for which `dM/dt = C + C^T`. `C qd`
@@ -192,7 +194,8 @@ FORCESENSE_DETAIL_INLINE inline V3 payload_in_last_link(const ChainState<ChainT>
 /// \param[out] M       the mass matrix (dof x dof); all NaN on failure
 /// \return false (M all NaN) when `s` is invalid or `payload` is not finite
 /// \note Real-time: noexcept, no allocation. Equals the columns of
-///       `inverse_dynamics(q, 0, e_k, g = 0)`.
+///       `inverse_dynamics(q, 0, e_k, g = 0)` for a point-mass payload (its `inertia_cog` is not
+///       read).
 template <class ChainT>
 [[nodiscard]] bool mass_matrix(const ChainState<ChainT>& s,
                                const Payload& payload,
