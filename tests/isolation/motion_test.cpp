@@ -36,8 +36,43 @@ namespace ft = forcesense::test;
 using Catch::Matchers::WithinAbs;
 
 namespace {
+
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+template <class S, class State>
+concept IsolatesInMotion = requires(const S& s,
+                                    const State& state,
+                                    const fs::Motion<State::dof>& motion,
+                                    const typename S::Sample& sample,
+                                    const fs::Payload& payload,
+                                    const typename S::Measurement& bias) {
+  fs::isolate(s, state, motion, sample, payload, bias);
+};
+
+template <class S, class State>
+concept IsolatesWithFriction = requires(const S& s,
+                                        const State& state,
+                                        const fs::Motion<State::dof>& motion,
+                                        const typename S::Sample& sample,
+                                        const fs::Payload& payload,
+                                        const typename S::Measurement& bias,
+                                        const fs::JointFriction<State::dof>& friction) {
+  fs::isolate(s, state, motion, sample, payload, bias, friction);
+};
+
 }  // namespace
+
+static_assert(fs::ModelsMotion<ft::K1207iJoints, ft::K1207iState>);
+static_assert(fs::ModelsMotion<ft::Lwa3Wrist, ft::Lwa3State>);
+static_assert(!fs::ModelsMotion<ft::K1207iSkin, ft::K1207iState>,
+              "the skin does not model motion, so the in-motion isolate() must not compile for it");
+static_assert(IsolatesInMotion<ft::K1207iJoints, ft::K1207iState>);
+static_assert(IsolatesInMotion<ft::Lwa3Wrist, ft::Lwa3State>);
+static_assert(!IsolatesInMotion<ft::K1207iSkin, ft::K1207iState>);
+static_assert(IsolatesWithFriction<ft::K1207iJoints, ft::K1207iState>);
+static_assert(!IsolatesWithFriction<ft::Lwa3Wrist, ft::Lwa3State>,
+              "joint friction is for joint torque sensors only");
+static_assert(!IsolatesWithFriction<ft::K1207iSkin, ft::K1207iState>);
 
 #if FORCESENSE_HAVE_KDL
 #include "support/kdl_reference.hpp"
