@@ -3,7 +3,9 @@
 //
 // Names: BM_Isolate/<policy>/<robot> times isolate() alone on an already updated ChainState
 // (check of the sample, internal model, subtraction, finiteness); BM_IsolateCycle/<policy>/<robot>
-// adds the ChainState::update of the cycle's joint vector. Every iteration takes the next of 64
+// adds the ChainState::update of the cycle's joint vector. BM_IsolateMotion/<policy>/<robot> times
+// the in-motion isolate() (random q, qd, qdd; the joint torques with a JointFriction model) on an
+// updated ChainState. Every iteration takes the next of 64
 // precomputed random configurations (joint limits) and samples; the result goes through
 // benchmark::DoNotOptimize; nothing allocates inside the timing loop.
 //
@@ -15,6 +17,7 @@
 
 #include <forcesense/isolation/bias.hpp>
 #include <forcesense/isolation/external.hpp>
+#include <forcesense/isolation/friction.hpp>
 
 #include <benchmark/benchmark.h>
 
@@ -42,7 +45,17 @@ struct Workload {
       qs.push_back(q);
       states.push_back(st);
       samples.push_back(smp);
+      fs::Motion<ChainT::dof> m;
+      std::uniform_real_distribution<double> u(-1.0, 1.0);
+      for (int i = 0; i < ChainT::dof; ++i) {
+        m.qd(i) = 2.0 * u(rng);
+        m.qdd(i) = 5.0 * u(rng);
+      }
+      motions.push_back(m);
     }
+    friction.coulomb.setConstant(2.0);
+    friction.viscous.setConstant(0.5);
+    payload.inertia_cog = fs::Matrix3::Identity() * 2e-3;
   }
 
   Sensor sensor;
@@ -51,7 +64,25 @@ struct Workload {
   std::vector<typename ChainT::JointVector> qs;
   std::vector<fs::ChainState<ChainT>> states;
   std::vector<typename Sensor::Sample> samples;
+  std::vector<fs::Motion<ChainT::dof>> motions;
+  fs::JointFriction<ChainT::dof> friction;
 };
+
+template <class Sensor, class ChainT>
+void isolate_motion(benchmark::State& bs, const Workload<Sensor, ChainT>& w) {
+  std::size_t k = 0;
+  for (auto _ : bs) {
+    if constexpr (fs::JointTorqueArray<Sensor, fs::ChainState<ChainT>>) {
+      auto r = fs::isolate(w.sensor, w.states[k], w.motions[k], w.samples[k], w.payload, w.bias,
+                           w.friction);
+      benchmark::DoNotOptimize(r);
+    } else {
+      auto r = fs::isolate(w.sensor, w.states[k], w.motions[k], w.samples[k], w.payload, w.bias);
+      benchmark::DoNotOptimize(r);
+    }
+    k = (k + 1) % kStates;
+  }
+}
 
 template <class Sensor, class ChainT>
 void isolate_only(benchmark::State& bs, const Workload<Sensor, ChainT>& w) {
@@ -125,6 +156,14 @@ void BM_IsolateCycle_Skin100_K1207i(benchmark::State& s) {
   isolate_cycle(s, skin_workload(), k1207i());
 }
 
+void BM_IsolateMotion_JointTorque_K1207i(benchmark::State& s) {
+  isolate_motion(s, joints_workload());
+}
+
+void BM_IsolateMotion_SixAxis_Lwa3(benchmark::State& s) {
+  isolate_motion(s, wrist_workload());
+}
+
 }  // namespace
 
 BENCHMARK(BM_Isolate_JointTorque_K1207i)->Name("BM_Isolate/JointTorque/K1207i");
@@ -133,5 +172,8 @@ BENCHMARK(BM_Isolate_Skin100_K1207i)->Name("BM_Isolate/Skin100/K1207i");
 BENCHMARK(BM_IsolateCycle_JointTorque_K1207i)->Name("BM_IsolateCycle/JointTorque/K1207i");
 BENCHMARK(BM_IsolateCycle_SixAxis_Lwa3)->Name("BM_IsolateCycle/SixAxis/Lwa3");
 BENCHMARK(BM_IsolateCycle_Skin100_K1207i)->Name("BM_IsolateCycle/Skin100/K1207i");
+
+BENCHMARK(BM_IsolateMotion_JointTorque_K1207i)->Name("BM_IsolateMotion/JointTorque/K1207i");
+BENCHMARK(BM_IsolateMotion_SixAxis_Lwa3)->Name("BM_IsolateMotion/SixAxis/Lwa3");
 
 BENCHMARK_MAIN();

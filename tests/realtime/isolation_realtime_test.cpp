@@ -1,5 +1,6 @@
 // Real-time rules for isolation: isolate() for the wrist sensor, the joint torque sensors and the
-// skin (with a plain and a blended bias), the tare accumulator, the bias' blend, age and tilt,
+// skin (with a plain and a blended bias), the in-motion isolate() for the wrist and the joints
+// (with and without friction), the tare accumulator, the bias' blend, age and tilt,
 // the drift monitor and the contact points allocate nothing per cycle (counted global allocator and
 // Eigen's malloc guard), the fail-safe paths included.
 #include <cmath>
@@ -10,6 +11,7 @@
 #include <forcesense/isolation/bias.hpp>
 #include <forcesense/isolation/contact.hpp>
 #include <forcesense/isolation/external.hpp>
+#include <forcesense/isolation/friction.hpp>
 
 #include "support/alloc_counter.hpp"
 #include "support/catch.hpp"
@@ -25,7 +27,8 @@ TEST_CASE("isolation allocates nothing per cycle", "[realtime][isolation]") {
   const auto skin = ft::k1207i_skin();
   ft::Lwa3State ws(ft::lwa3_arm());
   ft::K1207iState js;
-  const fs::Payload payload{0.5, fs::Vector3(0.0, 0.0, 0.02)};
+  fs::Payload payload{0.5, fs::Vector3(0.0, 0.0, 0.02)};
+  payload.inertia_cog = fs::Matrix3::Identity() * 1e-3;
   fs::TareAccumulator<ft::Lwa3Wrist> acc(64);
   fs::BiasState<fs::Vector6> tared;
   tared.bias = fs::Vector6::Constant(0.1);
@@ -41,6 +44,11 @@ TEST_CASE("isolation allocates nothing per cycle", "[realtime][isolation]") {
   ft::Lwa3Wrist::Sample wsmp;
   ft::K1207iJoints::Sample jsmp;
   ft::K1207iSkin::Sample ssmp;
+  fs::JointFriction<7> friction;
+  friction.coulomb = ft::K1207i::JointVector::Constant(1.5);
+  friction.viscous = ft::K1207i::JointVector::Constant(0.4);
+  fs::Motion<7> jm;
+  fs::Motion<ft::Lwa3::dof> wm;
   double sink = 0.0;
   unsigned bad = 0;
   unsigned good = 0;
@@ -86,17 +94,34 @@ TEST_CASE("isolation allocates nothing per cycle", "[realtime][isolation]") {
     ssmp.stamp = t;
     const auto se = fs::isolate(skin, js, ssmp, payload, skin_bias);
 
-    for (const bool ok : {we.ok(), we_plain.ok(), je.ok(), se.ok()}) {
+    // In motion: the inverse dynamics and the friction model (joints), the downstream bodies'
+    // inertial wrench (wrist).
+    jm.qd = ft::K1207i::JointVector::Constant(std::cos(3.0 * t));
+    jm.qdd = ft::K1207i::JointVector::Constant(std::sin(5.0 * t));
+    wm.qd = ft::Lwa3::JointVector::Constant(std::sin(2.0 * t));
+    wm.qdd = ft::Lwa3::JointVector::Constant(std::cos(7.0 * t));
+    if (k % 100 == 49) {
+      jm.qd(2) = std::nan("");  // the motion's fail-safe path
+    }
+    jsmp.value = joints.internal(js, jm, payload) + friction.torque(jm.qd) + joint_bias;
+    const auto jme = fs::isolate(joints, js, jm, jsmp, payload, joint_bias, friction);
+    const auto jmr = fs::isolate(joints, js, jm, jsmp, payload, joint_bias);
+    wsmp.value = wrist.internal(ws, wm, payload) + tared.bias;
+    wsmp.status = {};
+    const auto wme = fs::isolate(wrist, ws, wm, wsmp, payload, tared.bias);
+
+    for (const bool ok : {we.ok(), we_plain.ok(), je.ok(), se.ok(), jme.ok(), jmr.ok(), wme.ok()}) {
       bad += ok ? 0U : 1U;
       good += ok ? 1U : 0U;
     }
-    sink += we_plain.value.sum() + je.value.sum() + se.value.sum();
+    sink += we_plain.value.sum() + je.value.sum() + se.value.sum() + jme.value.sum() +
+            jmr.value.sum() + wme.value.sum();
   }
   const auto allocations = counter.count();
   Eigen::internal::set_is_malloc_allowed(true);
   CHECK(allocations == 0);
   CHECK(bad > 0);             // the NaN, saturated and un-tared cycles faulted
-  CHECK(good > 3U * cycles);  // and the others did not
+  CHECK(good > 6U * cycles);  // and the others did not
   CHECK(acc.full());
   CHECK(std::isnan(sink));  // the faults' NaN outputs propagated
 }
