@@ -3,9 +3,9 @@
 /// in-motion model (inverse dynamics in the sensor policies, friction).
 #pragma once
 
-#include <cmath>
-
 #include <Eigen/Core>
+
+#include <forcesense/config.hpp>
 
 namespace forcesense {
 

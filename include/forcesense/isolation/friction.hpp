@@ -22,6 +22,8 @@
 
 #include <Eigen/Core>
 
+#include <forcesense/config.hpp>
+
 namespace forcesense {
 
 /// \brief Coulomb and viscous friction of `N` joints with a smooth sign (see the file comment).
