@@ -125,6 +125,14 @@ concept MapsContacts = requires(const S& s, const State& state, int body, const 
   requires noexcept(s.contact_map(state, body, p_body));
 };
 
+/// `s.wrench_map(state, body, p_body)` gives the `size x 6` map of a wrench at a body point,
+/// `noexcept`.
+template <class S, class State>
+concept MapsWrenchesAt = requires(const S& s, const State& state, int body, const Vector3& p_body) {
+  { s.wrench_map(state, body, p_body) } -> std::same_as<Eigen::Matrix<double, S::size, 6>>;
+  requires noexcept(s.wrench_map(state, body, p_body));
+};
+
 /// `s.check(sample)` flags non-finite and saturated samples, `noexcept`.
 template <class S>
 concept ChecksSamples = requires(const S& s, const typename S::Sample& sample) {
@@ -206,5 +214,19 @@ concept JointTorqueArray = ForceSensor<S, State> && detail::PerJointReading<S, S
 /// when pushed inward, against its outward normal).
 template <class S, class State>
 concept ContactSkin = ForceSensor<S, State> && detail::TaxelGeometry<S>;
+
+/// \brief A `ForceSensor` that also says how a full wrench at a body point shows in its reading
+/// (optional: the wrist sensor and the joint torque sensors have it, a skin of normal-force
+/// taxels does not).
+///
+/// Adds: `s.wrench_map(state, body, p_body) -> Eigen::Matrix<double, S::size, 6>`, `noexcept`:
+/// `M * [f; n]` is the change in the reading caused by a force `f` [N] and a moment `n` [N·m],
+/// both in base-frame axes, acting at the point `p_body` [m] fixed on body `body`. Its first
+/// three columns equal `contact_map(state, body, p_body)`; it is zero for bodies the sensor
+/// cannot see and all NaN when `!state.valid()` or `p_body` is not finite (as `contact_map`).
+/// Joint torques: `-J^T` with `J` the 6 x dof geometric Jacobian of the point (base axes);
+/// wrist sensor: the wrench transform (adjoint) from the point to the sensor origin, sensor axes.
+template <class S, class State>
+concept MapsWrenches = ForceSensor<S, State> && detail::MapsWrenchesAt<S, State>;
 
 }  // namespace forcesense

@@ -46,6 +46,8 @@ class JointTorqueSensors {
   using Sample = SensorSample<Measurement>;
   /// Map from a force [N, base axes] to the joint torques: `-J_p^T` [m].
   using ContactMap = Eigen::Matrix<double, size, 3>;
+  /// Map from a wrench [f; n] at a point [N, N·m, base axes] to the joint torques: `-J^T`.
+  using WrenchMap = Eigen::Matrix<double, size, 6>;
   /// The chain state read by the per-cycle members.
   using State = ChainState<ChainT>;
 
@@ -113,6 +115,35 @@ class JointTorqueSensors {
       return ContactMap::Constant(std::numeric_limits<double>::quiet_NaN());
     }
     return -J.template topRows<3>().transpose();
+  }
+
+  /// \brief Map from a wrench at a body point to the joint torque readings: `-J^T`, where `J`
+  /// is the 6 x dof geometric Jacobian of the point (rows: velocity of the point, angular
+  /// velocity of the body; base axes), so `M * [f; n]` is the reading change of a force `f` [N]
+  /// and a moment `n` [N·m] (base axes) at the point. Models `MapsWrenches`.
+  ///
+  /// Its first three columns are `contact_map(state, body, p_body)`; rows of joints beyond
+  /// `body` are zero; a body outside [0, dof+2] gives a zero map.
+  /// \param[in] state  chain state of this cycle
+  /// \param[in] body   body the point is fixed to (0 base .. dof+2 tool)
+  /// \param[in] p_body the point, in that body's frame [m]
+  /// \return the dof x 6 map [m | -]; all NaN (fail-safe) when `!state.valid()` or `p_body`
+  ///         holds NaN/Inf, whatever the body
+  /// \note Real-time: noexcept, no allocation. Thesis eq. 4-29 (tau = J^T F).
+  [[nodiscard]] WrenchMap wrench_map(const State& state,
+                                     int body,
+                                     const Vector3& p_body) const noexcept {
+    if (!state.valid() || !p_body.allFinite()) {
+      return WrenchMap::Constant(std::numeric_limits<double>::quiet_NaN());
+    }
+    if (body < 0 || body > ChainT::tool) {
+      return WrenchMap::Zero();
+    }
+    typename ChainT::Jacobian J;
+    if (!jacobian(state, body, p_body, J, Frame::base)) {
+      return WrenchMap::Constant(std::numeric_limits<double>::quiet_NaN());
+    }
+    return -J.transpose();
   }
 
   /// \brief Flags a sample: keeps the transport's flags, adds `not_finite` (a torque or the

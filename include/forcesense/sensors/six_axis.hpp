@@ -116,6 +116,8 @@ class SixAxisWrist {
   using Sample = SensorSample<Measurement>;
   /// Map from a force [N, base axes] to `Measurement`.
   using ContactMap = Eigen::Matrix<double, 6, 3>;
+  /// Map from a wrench [f; n] at a point [N, N·m, base axes] to `Measurement`.
+  using WrenchMap = Eigen::Matrix<double, 6, 6>;
   /// The chain state read by the per-cycle members.
   using State = ChainState<ChainT>;
 
@@ -270,6 +272,38 @@ class SixAxisWrist {
     const Vector3 p_s = T_sensor_base * (state.T_base_body(body) * p_body);
     M.template topRows<3>() = T_sensor_base.linear();
     M.template bottomRows<3>() = skew(p_s) * T_sensor_base.linear();
+    return M;
+  }
+
+  /// \brief Map from a wrench at a body point to the reading: the wrench transform (adjoint)
+  /// from the point to the sensor origin, in sensor axes, when the body is downstream; zero
+  /// otherwise. Models `MapsWrenches`.
+  ///
+  /// With `p_s` the point in the sensor frame and `R_s_b` the rotation base -> sensor:
+  /// `M = [R_s_b, 0; [p_s]x R_s_b, R_s_b]`, so `M * [f; n]` is the reading of a force `f` [N]
+  /// and a moment `n` [N·m] (base axes) at the point. Its first three columns are
+  /// `contact_map(state, body, p_body)`.
+  /// \param[in] state  chain state of this cycle
+  /// \param[in] body   body the point is fixed to (0 base .. dof+2 tool); others give zero
+  /// \param[in] p_body the point, in that body's frame [m]
+  /// \return the 6x6 map [-, m]; all NaN (fail-safe) when `!state.valid()` or `p_body` holds
+  ///         NaN/Inf, whatever the body
+  /// \note Real-time: noexcept, no allocation.
+  [[nodiscard]] WrenchMap wrench_map(const State& state,
+                                     int body,
+                                     const Vector3& p_body) const noexcept {
+    if (!state.valid() || !p_body.allFinite()) {
+      return WrenchMap::Constant(std::numeric_limits<double>::quiet_NaN());
+    }
+    WrenchMap M = WrenchMap::Zero();
+    if (!sees(body)) {
+      return M;
+    }
+    const Isometry3 T_sensor_base = T_base_sensor(state).inverse(Eigen::Isometry);
+    const Vector3 p_s = T_sensor_base * (state.T_base_body(body) * p_body);
+    M.template topLeftCorner<3, 3>() = T_sensor_base.linear();
+    M.template bottomLeftCorner<3, 3>() = skew(p_s) * T_sensor_base.linear();
+    M.template bottomRightCorner<3, 3>() = T_sensor_base.linear();
     return M;
   }
 
