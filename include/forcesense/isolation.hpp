@@ -10,5 +10,7 @@
 #include <forcesense/isolation/bias.hpp>
 #include <forcesense/isolation/contact.hpp>
 #include <forcesense/isolation/external.hpp>
+#include <forcesense/isolation/multi_contact.hpp>
 #include <forcesense/isolation/payload.hpp>
 #include <forcesense/isolation/sign_check.hpp>
+#include <forcesense/isolation/wrench_estimate.hpp>

@@ -10,6 +10,8 @@
 #include <forcesense/isolation/bias.hpp>
 #include <forcesense/isolation/contact.hpp>
 #include <forcesense/isolation/external.hpp>
+#include <forcesense/isolation/multi_contact.hpp>
+#include <forcesense/isolation/wrench_estimate.hpp>
 
 #include "support/alloc_counter.hpp"
 #include "support/catch.hpp"
@@ -81,6 +83,24 @@ TEST_CASE("isolation allocates nothing per cycle", "[realtime][isolation]") {
     jsmp.value = joints.internal(js, payload) + joint_bias;
     jsmp.stamp = t;
     const auto je = fs::isolate(joints, js, jsmp, payload, joint_bias);
+
+    // The wrench at a tool point from the joint torques and from the wrist, and three fingertip
+    // forces from the wrist wrench (the damped, near-singular path runs too: q = cos(t) passes
+    // close to singular configurations, and the NaN cycles take the fault path).
+    const ft::K1207i::JointVector joint_sd = ft::K1207i::JointVector::Constant(0.1);
+    const auto jw =
+        fs::estimate_wrench(joints, js, je, ft::K1207i::tool, fs::Vector3(0, 0, 0.1), joint_sd);
+    const auto jf = fs::estimate_wrench(joints, js, je, 3, fs::Vector3(0.05, 0, 0), joint_sd);
+    const auto ww = fs::estimate_wrench(wrist, ws, we_plain, ft::Lwa3::tool, fs::Vector3(0, 0, 0.1),
+                                        fs::Vector6::Constant(0.05));
+    fs::ContactSet<3> tips;
+    tips.point = {fs::Vector3(-0.05, -0.1, 0.2), fs::Vector3(0.05, -0.1, 0.2),
+                  fs::Vector3(0.0, 0.1, 0.2)};
+    tips.direction = {-fs::Vector3::UnitZ(), -fs::Vector3::UnitZ(), -fs::Vector3::UnitZ()};
+    const auto cf = fs::contact_forces(ew, tips, fs::Vector6::Constant(0.05));
+    const auto fd = fs::fingertip_force_difference(ew, 0.05);
+    sink += jw.wrench.force.sum() + jf.condition + ww.covariance.sum() + cf.magnitude.sum() +
+            fd.value(0) + (jf.near_singular ? 1.0 : 0.0);
 
     ssmp.value = skin.internal(js, payload);
     ssmp.stamp = t;

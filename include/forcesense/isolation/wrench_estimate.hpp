@@ -11,9 +11,11 @@
 ///   - normal matrix `G = A^T W A`, `W = diag(1 / sigma^2)`, scaled to unit diagonal
 ///     (`G~ = S G S`, `S = diag(G)^(-1/2)`), so that its condition number does not depend on the
 ///     units of force and moment;
-///   - `G~` is factored `L D L^T` (fixed size, lower triangle only, semidefinite: a pivot below
-///     `rank_tolerance` is an unobservable direction), which gives the rank; when it is full,
-///     `G~^-1` gives the estimate, its covariance `S G~^-1 S` and the condition number;
+///   - `G` is factored `L D L^T` (fixed size, unrolled, lower triangle only, semidefinite). Its
+///     factorisation is that of `G~` up to the scaling, so a scaled pivot below
+///     `rank_tolerance` (`D_j < tol G_jj`) is an unobservable direction: that gives the rank.
+///     When it is full, `G^-1` gives the estimate `G^-1 A^T W r`, its covariance `G^-1` and,
+///     through the scaling, the condition number;
 ///   - near a singularity (rank deficient, or condition number above `max_condition`) the solve
 ///     is damped: `(G~ + lambda^2 I) y = S A^T W r`, covariance `S H^-1 G~ H^-1 S` (the noise
 ///     part only: the damping's bias is not in it), and the result says `near_singular`.
@@ -28,7 +30,9 @@
 /// Everything here is per cycle: noexcept, no allocation, fixed sizes.
 #pragma once
 
+#include <array>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 
 #include <Eigen/Core>
@@ -36,6 +40,7 @@
 #include <forcesense/chain/kinematics.hpp>
 #include <forcesense/core/health.hpp>
 #include <forcesense/core/spatial.hpp>
+#include <forcesense/detail/chain/unroll.hpp>
 #include <forcesense/isolation/external.hpp>
 #include <forcesense/sensors/concepts.hpp>
 
@@ -89,140 +94,229 @@ struct [[nodiscard]] WrenchEstimate {
 
 namespace detail {
 
-/// Result of the scaled weighted least-squares solve of `K` unknowns.
-template <int K>
-struct NormalSolve {
-  Eigen::Matrix<double, K, 1> x;  ///< the estimate
-  Eigen::Matrix<double, K, K> covariance;
+/// What the least-squares solve found besides the estimate.
+struct SolveInfo {
   int rank = 0;
   double condition = std::numeric_limits<double>::infinity();
   bool near_singular = true;
 };
 
-/// In-place semidefinite `L D L^T` of the lower triangle of `H` (unit diagonal L below the
-/// diagonal, D on it); pivots <= `tol` become 0 with their column. Returns the rank.
+/// Component i of the [f; n] vector of `w`.
+inline double& component(Wrench& w, std::size_t i) noexcept {
+  return i < 3 ? w.force(static_cast<Eigen::Index>(i)) : w.torque(static_cast<Eigen::Index>(i - 3));
+}
+
+/// Index of (i, j), i >= j, in a packed lower triangle stored row by row.
+constexpr std::size_t tri(std::size_t i, std::size_t j) noexcept {
+  return i * (i + 1) / 2 + j;
+}
+
+/// A packed lower triangle of a K x K matrix.
 template <int K>
-inline int ldlt_lower(Eigen::Matrix<double, K, K>& H, double tol) noexcept {
+using Packed = std::array<double, static_cast<std::size_t>(K*(K + 1) / 2)>;
+
+/// In-place semidefinite `L D L^T` of a packed symmetric matrix: L (unit diagonal) below the
+/// diagonal, D on it; pivot j <= `tol[j]` becomes 0 with its column. `dinv` receives 1/D (0 for a
+/// zero pivot). Fully unrolled at compile time. Returns the rank.
+template <int K>
+FORCESENSE_DETAIL_INLINE inline int ldlt_packed(Packed<K>& H,
+                                                std::array<double, K>& dinv,
+                                                const std::array<double, K>& tol) noexcept {
+  constexpr auto n = static_cast<std::size_t>(K);
   int rank = 0;
-  for (int j = 0; j < K; ++j) {
-    double d = H(j, j);
-    for (int k = 0; k < j; ++k) {
-      d -= H(j, k) * H(j, k) * H(k, k);
-    }
-    if (!(d > tol)) {
-      H(j, j) = 0.0;
-      for (int i = j + 1; i < K; ++i) {
-        H(i, j) = 0.0;
-      }
-      continue;
-    }
-    ++rank;
-    H(j, j) = d;
-    for (int i = j + 1; i < K; ++i) {
-      double v = H(i, j);
-      for (int k = 0; k < j; ++k) {
-        v -= H(i, k) * H(j, k) * H(k, k);
-      }
-      H(i, j) = v / d;
-    }
-  }
+  static_for<n>([&](auto jc) FORCESENSE_DETAIL_INLINE {
+    constexpr std::size_t j = decltype(jc)::value;
+    std::array<double, n> ld{};  // L(j, k) D(k), k < j
+    double d = H[tri(j, j)];
+    static_for<j>([&](auto kc) FORCESENSE_DETAIL_INLINE {
+      constexpr std::size_t k = decltype(kc)::value;
+      ld[k] = H[tri(j, k)] * H[tri(k, k)];
+      d -= H[tri(j, k)] * ld[k];
+    });
+    const bool pivot = d > tol[j];
+    rank += pivot ? 1 : 0;
+    const double di = pivot ? 1.0 / d : 0.0;
+    H[tri(j, j)] = pivot ? d : 0.0;
+    dinv[j] = di;
+    static_for<n - j - 1>([&](auto ic) FORCESENSE_DETAIL_INLINE {
+      constexpr std::size_t i = j + 1 + decltype(ic)::value;
+      double v = H[tri(i, j)];
+      static_for<j>([&](auto kc) FORCESENSE_DETAIL_INLINE {
+        constexpr std::size_t k = decltype(kc)::value;
+        v -= H[tri(i, k)] * ld[k];
+      });
+      H[tri(i, j)] = v * di;  // 0 for a zero pivot: the column drops out
+    });
+  });
   return rank;
 }
 
-/// The inverse `L^-T D^-1 L^-1` of a factored `L D L^T` (zero pivots are skipped).
+/// The packed inverse `L^-T D^-1 L^-1` of a factored `L D L^T` (zero pivots drop out).
 template <int K>
-inline Eigen::Matrix<double, K, K> ldlt_inverse(const Eigen::Matrix<double, K, K>& F) noexcept {
-  // X = L^-1 (unit lower), column by column.
-  Eigen::Matrix<double, K, K> X = Eigen::Matrix<double, K, K>::Zero();
-  for (int j = 0; j < K; ++j) {
-    X(j, j) = 1.0;
-    for (int i = j + 1; i < K; ++i) {
-      double v = -F(i, j);
-      for (int k = j + 1; k < i; ++k) {
-        v -= F(i, k) * X(k, j);
-      }
-      X(i, j) = v;
-    }
-  }
-  Eigen::Matrix<double, K, K> inv;
-  for (int j = 0; j < K; ++j) {
-    for (int i = j; i < K; ++i) {
-      double v = 0.0;
-      for (int k = i; k < K; ++k) {
-        v += F(k, k) > 0.0 ? X(k, i) * X(k, j) / F(k, k) : 0.0;
-      }
-      inv(i, j) = v;
-      inv(j, i) = v;
-    }
-  }
+FORCESENSE_DETAIL_INLINE inline Packed<K> ldlt_packed_inverse(
+    const Packed<K>& F, const std::array<double, K>& dinv) noexcept {
+  constexpr auto n = static_cast<std::size_t>(K);
+  Packed<K> X{};  // L^-1, unit diagonal implied, row by row
+  static_for<n>([&](auto ic) FORCESENSE_DETAIL_INLINE {
+    constexpr std::size_t i = decltype(ic)::value;
+    static_for<i>([&](auto jc) FORCESENSE_DETAIL_INLINE {
+      constexpr std::size_t j = decltype(jc)::value;
+      double v = -F[tri(i, j)];
+      static_for<i - j - 1>([&](auto kc) FORCESENSE_DETAIL_INLINE {
+        constexpr std::size_t k = j + 1 + decltype(kc)::value;
+        v -= F[tri(i, k)] * X[tri(k, j)];
+      });
+      X[tri(i, j)] = v;
+    });
+  });
+  // inv(i, j) = sum_{k >= i} X(k, i) Y(k, j), Y(k, j) = X(k, j) / D(k), i >= j.
+  Packed<K> Y;
+  static_for<n>([&](auto kc) FORCESENSE_DETAIL_INLINE {
+    constexpr std::size_t k = decltype(kc)::value;
+    static_for<k + 1>([&](auto jc) FORCESENSE_DETAIL_INLINE {
+      constexpr std::size_t j = decltype(jc)::value;
+      Y[tri(k, j)] = (k == j ? 1.0 : X[tri(k, j)]) * dinv[k];
+    });
+  });
+  Packed<K> inv{};
+  static_for<n>([&](auto ic) FORCESENSE_DETAIL_INLINE {
+    constexpr std::size_t i = decltype(ic)::value;
+    static_for<i + 1>([&](auto jc) FORCESENSE_DETAIL_INLINE {
+      constexpr std::size_t j = decltype(jc)::value;
+      double v = Y[tri(i, j)];
+      static_for<n - i - 1>([&](auto kc) FORCESENSE_DETAIL_INLINE {
+        constexpr std::size_t k = i + 1 + decltype(kc)::value;
+        v += X[tri(k, i)] * Y[tri(k, j)];
+      });
+      inv[tri(i, j)] = v;
+    });
+  });
   return inv;
+}
+
+/// A packed symmetric matrix as a full one.
+template <int K>
+inline Eigen::Matrix<double, K, K> unpack(const Packed<K>& P) noexcept {
+  Eigen::Matrix<double, K, K> M;
+  for (int i = 0; i < K; ++i) {
+    for (int j = 0; j <= i; ++j) {
+      M(i, j) = P[tri(static_cast<std::size_t>(i), static_cast<std::size_t>(j))];
+      M(j, i) = M(i, j);
+    }
+  }
+  return M;
+}
+
+/// The damped solve of `normal_solve` (near a singularity; out of the hot path): scales `G` to
+/// unit diagonal, solves `(G~ + lambda^2 I) y = S b`, `x = S y`, covariance `S H^-1 G~ H^-1 S`.
+template <int K>
+[[gnu::noinline]] inline void normal_solve_damped(const Packed<K>& G,
+                                                  const std::array<double, K>& b,
+                                                  const WrenchEstimateOptions& opt,
+                                                  WrenchEstimate& out) noexcept {
+  using MatK = Eigen::Matrix<double, K, K>;
+  using VecK = Eigen::Matrix<double, K, 1>;
+  constexpr auto n = static_cast<std::size_t>(K);
+  VecK sv;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double gii = G[tri(i, i)];
+    sv(static_cast<Eigen::Index>(i)) = gii > 0.0 ? 1.0 / std::sqrt(gii) : 0.0;
+  }
+  const MatK Gs = sv.asDiagonal() * unpack<K>(G) * sv.asDiagonal();
+  Packed<K> H;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j <= i; ++j) {
+      H[tri(i, j)] = Gs(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) +
+                     (i == j ? opt.damping * opt.damping : 0.0);
+    }
+  }
+  std::array<double, n> dinv;
+  (void)ldlt_packed<K>(H, dinv, std::array<double, n>{});
+  const MatK Hi = unpack<K>(ldlt_packed_inverse<K>(H, dinv));
+  const VecK x = sv.cwiseProduct(Hi * sv.cwiseProduct(Eigen::Map<const VecK>(b.data())));
+  const MatK HG = Hi * Gs;
+  const MatK cov = sv.asDiagonal() * (HG * Hi) * sv.asDiagonal();
+  for (std::size_t i = 0; i < n; ++i) {
+    component(out.wrench, i) = x(static_cast<Eigen::Index>(i));
+  }
+  out.covariance.template topLeftCorner<K, K>() = cov;
 }
 
 /// Weighted least squares `min sum_i w_i ((A x - r)_i)^2` for the first `K` columns of `A`,
 /// scaled to a unit-diagonal normal matrix, damped when near-singular (see the file comment).
+/// Writes the first K components of `out.wrench` ([f; n] order) and the top-left K x K block of
+/// `out.covariance`; returns the rank, condition number and near-singular flag.
 template <int K, int N, int C>
-inline NormalSolve<K> normal_solve(const Eigen::Matrix<double, N, C>& A,
-                                   const Eigen::Matrix<double, N, 1>& r,
-                                   const Eigen::Matrix<double, N, 1>& w,
-                                   const WrenchEstimateOptions& opt) noexcept {
+inline SolveInfo normal_solve(const Eigen::Matrix<double, N, C>& A,
+                              const Eigen::Matrix<double, N, 1>& r,
+                              const Eigen::Matrix<double, N, 1>& w,
+                              const WrenchEstimateOptions& opt,
+                              WrenchEstimate& out) noexcept {
   static_assert(K <= C, "normal_solve: more unknowns than map columns");
-  using MatK = Eigen::Matrix<double, K, K>;
-  using VecK = Eigen::Matrix<double, K, 1>;
-  // G = A^T W A (lower triangle) and b = A^T W r.
-  MatK G;
-  VecK b;
-  for (int j = 0; j < K; ++j) {
-    double bj = 0.0;
-    for (int i = 0; i < N; ++i) {
-      bj += A(i, j) * w(i) * r(i);
+  constexpr auto n = static_cast<std::size_t>(K);
+  // G = A^T W A (packed lower) and b = A^T W r.
+  // Transposed first, so that the products run along contiguous columns of K (packets).
+  const Eigen::Matrix<double, K, N> At = A.template leftCols<K>().transpose();
+  const Eigen::Matrix<double, K, N> AtW = At * w.asDiagonal();
+  Eigen::Matrix<double, K, K> Gf;
+  Gf.noalias() = AtW * At.transpose();
+  Eigen::Matrix<double, K, 1> bv;
+  bv.noalias() = AtW * r;
+  Packed<K> G;
+  std::array<double, n> b;
+  static_for<n>([&](auto ic) FORCESENSE_DETAIL_INLINE {
+    constexpr std::size_t i = decltype(ic)::value;
+    constexpr auto ie = static_cast<Eigen::Index>(i);
+    b[i] = bv(ie);
+    static_for<i + 1>([&](auto jc) FORCESENSE_DETAIL_INLINE {
+      constexpr std::size_t j = decltype(jc)::value;
+      G[tri(i, j)] = Gf(ie, static_cast<Eigen::Index>(j));
+    });
+  });
+  // The factorisation of G equals that of the scaled G~ = S G S up to the scaling (D~_j =
+  // D_j / G_jj), so the scaled rank test is D_j > tol G_jj and G~'s norms follow from G's.
+  std::array<double, n> q;
+  std::array<double, n> qinv;
+  std::array<double, n> tol;
+  static_for<n>([&](auto ic) FORCESENSE_DETAIL_INLINE {
+    constexpr std::size_t i = decltype(ic)::value;
+    q[i] = G[tri(i, i)];
+    qinv[i] = q[i] > 0.0 ? 1.0 / q[i] : 0.0;
+    tol[i] = opt.rank_tolerance * q[i];
+  });
+  Packed<K> F = G;
+  std::array<double, n> dinv;
+  SolveInfo info;
+  info.rank = ldlt_packed<K>(F, dinv, tol);
+  if (info.rank == K) {
+    const Packed<K> inv = ldlt_packed_inverse<K>(F, dinv);
+    double norm2 = 0.0;
+    double inorm2 = 0.0;
+    static_for<n>([&](auto ic) FORCESENSE_DETAIL_INLINE {
+      constexpr std::size_t i = decltype(ic)::value;
+      double xi = 0.0;
+      static_for<n>([&](auto jc) FORCESENSE_DETAIL_INLINE {
+        constexpr std::size_t j = decltype(jc)::value;
+        constexpr std::size_t t = i >= j ? tri(i, j) : tri(j, i);
+        xi += inv[t] * b[j];
+        if constexpr (j <= i) {
+          constexpr double twice = i == j ? 1.0 : 2.0;
+          norm2 += twice * G[t] * G[t] * qinv[i] * qinv[j];
+          inorm2 += twice * inv[t] * inv[t] * q[i] * q[j];
+          out.covariance(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = inv[t];
+          out.covariance(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(i)) = inv[t];
+        }
+      });
+      component(out.wrench, i) = xi;
+    });
+    info.condition = std::sqrt(norm2 * inorm2);
+    if (info.condition <= opt.max_condition) {
+      info.near_singular = false;
+      return info;
     }
-    b(j) = bj;
-    for (int k = j; k < K; ++k) {
-      double g = 0.0;
-      for (int i = 0; i < N; ++i) {
-        g += A(i, k) * w(i) * A(i, j);
-      }
-      G(k, j) = g;
-    }
   }
-  // Scale to unit diagonal; a zero column stays zero (an unobservable component).
-  VecK s;
-  for (int j = 0; j < K; ++j) {
-    s(j) = G(j, j) > 0.0 ? 1.0 / std::sqrt(G(j, j)) : 0.0;
-  }
-  double norm2 = 0.0;
-  for (int j = 0; j < K; ++j) {
-    b(j) *= s(j);
-    for (int k = j; k < K; ++k) {
-      G(k, j) *= s(k) * s(j);
-      norm2 += (k == j ? 1.0 : 2.0) * G(k, j) * G(k, j);
-    }
-  }
-  NormalSolve<K> out;
-  MatK F = G;
-  out.rank = ldlt_lower<K>(F, opt.rank_tolerance);
-  if (out.rank == K) {
-    const MatK inv = ldlt_inverse<K>(F);
-    out.condition = std::sqrt(norm2) * inv.norm();
-    if (out.condition <= opt.max_condition) {
-      out.near_singular = false;
-      out.x = s.cwiseProduct(inv * b);
-      out.covariance = s.asDiagonal() * inv * s.asDiagonal();
-      return out;
-    }
-  }
-  // Damped: H = G~ + lambda^2 I is positive definite.
-  MatK H = G;
-  const double l2 = opt.damping * opt.damping;
-  for (int j = 0; j < K; ++j) {
-    H(j, j) += l2;
-  }
-  (void)ldlt_lower<K>(H, 0.0);
-  const MatK Hi = ldlt_inverse<K>(H);
-  const MatK Gs = G.template selfadjointView<Eigen::Lower>();
-  out.x = s.cwiseProduct(Hi * b);
-  out.covariance = s.asDiagonal() * (Hi * Gs * Hi) * s.asDiagonal();
-  return out;
+  normal_solve_damped<K>(G, b, opt, out);
+  return info;
 }
 
 /// True when every option is in its domain.
@@ -233,14 +327,60 @@ inline bool options_valid(const WrenchEstimateOptions& o) noexcept {
           o.part == WrenchPart::automatic);
 }
 
-/// The estimate itself, or a `not_finite` fault when it overflowed (extreme map entries).
-inline WrenchEstimate finite_or_fault(const WrenchEstimate& e) noexcept {
-  if (e.wrench.all_finite() && e.covariance.allFinite() && !std::isnan(e.condition)) {
-    return e;
+/// Turns an estimate that overflowed (extreme map entries) into a `not_finite` fault.
+inline void finite_or_fault(WrenchEstimate& e) noexcept {
+  // One sum: a NaN or Inf anywhere (or an overflowing total) makes it non-finite.
+  if (std::isfinite(e.wrench.force.sum() + e.wrench.torque.sum() + e.covariance.sum()) &&
+      !std::isnan(e.condition)) {
+    return;
   }
-  WrenchEstimate out;
-  out.health.set(HealthFlag::not_finite);
-  return out;
+  e = WrenchEstimate{};
+  e.health.set(HealthFlag::not_finite);
+}
+
+/// The general estimate, written into `out` (see the public `estimate_wrench`).
+template <int N>
+inline void estimate_into(const Eigen::Matrix<double, N, 6>& map,
+                          const Eigen::Matrix<double, N, 1>& residual,
+                          const Eigen::Matrix<double, N, 1>& noise_sd,
+                          const WrenchEstimateOptions& options,
+                          WrenchEstimate& out) noexcept {
+  bool noise_ok = true;
+  for (int i = 0; i < N; ++i) {
+    noise_ok = noise_ok && noise_sd(i) > 0.0 && std::isfinite(noise_sd(i));
+  }
+  if (!noise_ok || !options_valid(options)) {
+    out.health.set(HealthFlag::invalid_input);
+    return;
+  }
+  if (!map.allFinite() || !residual.allFinite()) {
+    out.health.set(HealthFlag::not_finite);
+    return;
+  }
+  const Eigen::Matrix<double, N, 1> w = noise_sd.cwiseInverse().cwiseAbs2();
+  if (!w.allFinite()) {
+    out.health.set(HealthFlag::invalid_input);
+    return;
+  }
+  if (options.part != WrenchPart::force) {
+    const SolveInfo full = normal_solve<6>(map, residual, w, options, out);
+    if (!full.near_singular || options.part == WrenchPart::wrench) {
+      out.estimated = WrenchPart::wrench;
+      out.rank = full.rank;
+      out.condition = full.condition;
+      out.near_singular = full.near_singular;
+      finite_or_fault(out);
+      return;
+    }
+  }
+  out.covariance.setZero();
+  const SolveInfo f = normal_solve<3>(map, residual, w, options, out);
+  out.estimated = WrenchPart::force;
+  out.wrench.torque.setZero();
+  out.rank = f.rank;
+  out.condition = f.condition;
+  out.near_singular = f.near_singular;
+  finite_or_fault(out);
 }
 
 }  // namespace detail
@@ -265,44 +405,8 @@ template <int N>
                                              const Eigen::Matrix<double, N, 1>& noise_sd,
                                              const WrenchEstimateOptions& options = {}) noexcept {
   WrenchEstimate out;
-  bool noise_ok = true;
-  for (int i = 0; i < N; ++i) {
-    noise_ok = noise_ok && noise_sd(i) > 0.0 && std::isfinite(noise_sd(i));
-  }
-  if (!noise_ok || !detail::options_valid(options)) {
-    out.health.set(HealthFlag::invalid_input);
-    return out;
-  }
-  if (!map.allFinite() || !residual.allFinite()) {
-    out.health.set(HealthFlag::not_finite);
-    return out;
-  }
-  const Eigen::Matrix<double, N, 1> w = noise_sd.cwiseInverse().cwiseAbs2();
-  if (!w.allFinite()) {
-    out.health.set(HealthFlag::invalid_input);
-    return out;
-  }
-  if (options.part != WrenchPart::force) {
-    const auto full = detail::normal_solve<6>(map, residual, w, options);
-    if (!full.near_singular || options.part == WrenchPart::wrench) {
-      out.estimated = WrenchPart::wrench;
-      out.wrench = Wrench::from_vector_fn(full.x);
-      out.covariance = full.covariance;
-      out.rank = full.rank;
-      out.condition = full.condition;
-      out.near_singular = full.near_singular;
-      return detail::finite_or_fault(out);
-    }
-  }
-  const auto f = detail::normal_solve<3>(map, residual, w, options);
-  out.estimated = WrenchPart::force;
-  out.wrench = Wrench{f.x, Vector3::Zero()};
-  out.covariance.setZero();
-  out.covariance.topLeftCorner<3, 3>() = f.covariance;
-  out.rank = f.rank;
-  out.condition = f.condition;
-  out.near_singular = f.near_singular;
-  return detail::finite_or_fault(out);
+  detail::estimate_into<N>(map, residual, noise_sd, options, out);
+  return out;
 }
 
 /// \brief The wrench at the point `p_body` on body `body` from an isolated residual of a
