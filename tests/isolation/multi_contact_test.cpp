@@ -165,7 +165,10 @@ TEST_CASE("the two-fingertip torque balance of eq. 6-11 is the wrist's moment ab
   std::uniform_real_distribution<double> u(0.0, 5.0);
   for (int t = 0; t < 20; ++t) {
     // Forces the fingertips apply to the face, along +z; the tool feels their opposite.
-    const Eigen::Vector3d push(u(rng), u(rng), u(rng));
+    Eigen::Vector3d push;
+    for (int k = 0; k < 3; ++k) {
+      push(k) = u(rng);
+    }
     const fs::Wrench w = wrench_of(c, push);
     const double r1x = tips[0].x();
     CHECK_THAT(w.torque.y(), WithinAbs(fs::two_fingertip_moment(r1x, push(0), push(1)), 1e-12));

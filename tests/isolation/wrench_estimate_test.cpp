@@ -38,7 +38,11 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 fs::Wrench random_wrench(std::mt19937& rng, double f, double n) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  return {fs::Vector3(u(rng), u(rng), u(rng)) * f, fs::Vector3(u(rng), u(rng), u(rng)) * n};
+  fs::Vector6 v;
+  for (int i = 0; i < 6; ++i) {
+    v(i) = u(rng);  // in order: the same wrenches with every compiler
+  }
+  return {v.head<3>() * f, v.tail<3>() * n};
 }
 
 /// Smallest over largest singular value of the 6 x dof Jacobian of the point.
@@ -161,7 +165,7 @@ TEST_CASE("estimate_wrench recovers a wrench at a tool point exactly from a wris
   const fs::Vector3 p(0.0, 0.02, 0.15);
   for (int k = 0; k < 20; ++k) {
     REQUIRE(s.update(ft::random_joint_positions<ft::Lwa3>(rng)));
-    const fs::Wrench w = random_wrench(rng, 30.0, 3.0);
+    const fs::Wrench w = random_wrench(rng, 10.0, 1.0);  // within the ATI Gamma's range
     fs::Isometry3 T_base_p = fs::Isometry3::Identity();
     T_base_p.translation() = s.T_base_body(ft::Lwa3::tool) * p;
     ft::Lwa3Wrist::Sample smp;
@@ -279,7 +283,9 @@ TEST_CASE("estimate_wrench flags a wrist-singular Panda configuration and stays 
   const PandaJoints sensors;
   PandaState s;
   Panda::JointVector q;
-  // Elbow and wrist straight (q4 = q6 = 0 ... q2 = 0): axes 1, 3, 5, 7 are collinear.
+  // Arm stretched (q2 = q4 = q6 = 0): axes 1, 3, 5 and 7 collinear, a kinematic singularity of
+  // the chain (q4 = 0 is 0.07 rad beyond the Panda's joint-4 limit; inside the limits the 7-dof
+  // arm only comes near it).
   q << 0.2, 0.0, 0.3, 0.0, -0.4, 0.0, 0.5;
   REQUIRE(s.update(q));
   const fs::Vector3 p(0.0, 0.0, 0.0);
