@@ -53,6 +53,15 @@ endif()
 if(TARGET forcesense_demo_tests AND TARGET rrc_collision_core)
   target_link_libraries(forcesense_demo_tests PRIVATE rrc_collision_core)
 endif()
+# The cabinet-door task's tests drive it on the simulated cabinet; the demo tests run its trials.
+foreach(area IN ITEMS tasks realtime)
+  if(TARGET forcesense_${area}_tests AND TARGET forcesense_sim)
+    target_link_libraries(forcesense_${area}_tests PRIVATE forcesense_sim)
+  endif()
+endforeach()
+if(TARGET forcesense_demo_tests AND TARGET cabinet_door_core)
+  target_link_libraries(forcesense_demo_tests PRIVATE cabinet_door_core)
+endif()
 
 # The one copy of the fits that the world and sensors tests link to (support/compiled_fits.hpp).
 # Not in the real-time binary: its Eigen is compiled with EIGEN_RUNTIME_NO_MALLOC, this one not.

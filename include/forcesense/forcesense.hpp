@@ -13,4 +13,5 @@
 #include <forcesense/safety.hpp>
 #include <forcesense/sensors.hpp>
 #include <forcesense/signal.hpp>
+#include <forcesense/tasks.hpp>
 #include <forcesense/world.hpp>

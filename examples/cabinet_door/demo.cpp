@@ -1,0 +1,245 @@
+// The cabinet-door demonstration's core (see demo.hpp).
+#include "demo.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <span>
+
+#include <forcesense/isolation/external.hpp>
+#include <forcesense/world/fitting.hpp>
+
+namespace door_demo {
+
+namespace fs = forcesense;
+namespace sim = forcesense::sim;
+
+namespace {
+
+constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+constexpr double inf = std::numeric_limits<double>::infinity();
+
+fs::Isometry3 start_pose(const sim::VisionEstimate& v) {
+  // In front of and below the estimated latch, palm toward the face, fixed finger up.
+  fs::Isometry3 T = fs::Isometry3::Identity();
+  const fs::Vector3 into = fs::Vector3(v.into_face.x(), v.into_face.y(), 0.0).normalized();
+  T.linear().col(2) = into;
+  T.linear().col(0) = fs::Vector3::UnitZ();
+  T.linear().col(1) = into.cross(fs::Vector3::UnitZ());
+  T.translation() = v.latch - 0.25 * into - 0.05 * fs::Vector3::UnitZ();
+  return T;
+}
+
+double centre_error(const Eigen::Vector2d& c, const Eigen::Vector2d& truth) {
+  return (c - truth).norm();
+}
+
+}  // namespace
+
+TrialResult run_trial(const TrialOptions& options) {
+  TrialResult r;
+  r.seed = options.seed;
+  sim::Random rng(options.seed);
+  r.cabinet = sim::random_cabinet(rng);
+  sim::Cabinet cabinet(r.cabinet);
+  r.vision = sim::estimate_latch(cabinet, rng, options.vision_position, options.vision_angle);
+  r.true_hinge = Eigen::Vector2d(cabinet.hinge().x(), cabinet.hinge().y());
+
+  sim::DoorRigConfig rig_config;
+  rig_config.hand_mass = 1.2 * rng.uniform(0.95, 1.05);  // truth; the controller uses 1.2 kg
+  auto rig_made = sim::DoorRig::make(rig_config, start_pose(r.vision), rng.fork());
+  if (!rig_made) {
+    r.stop_step = "setup";
+    r.reason = rig_made.error().message;
+    return r;
+  }
+  sim::DoorRig& rig = *rig_made;
+
+  // The controller's sensor model: the published hand mass, the assumed CoG.
+  const auto wrist =
+      *sim::DoorRig::Wrist::make(sim::DoorArm::flange, fs::Isometry3::Identity(),
+                                 fs::ati_gamma_si_130_10, fs::ToolLoad{1.2, rig_config.hand_cog});
+  fs::DoorConfig config;
+  config.cycle_period = rig_config.cycle_period;
+  config.tips = rig.tips_ee();
+  config.tip_radius = rig_config.tip_radius;
+  // The arc's scatter is not only sensor noise: the hook's compliance and the force loop bend
+  // it by a fraction of a millimetre, so the fit takes 0.5 mm instead of estimating it.
+  config.point_sd = 0.5e-3;
+  config.direction_sd = fs::units::from_deg(1.0);
+  fs::DoorVision vision;
+  vision.latch = r.vision.latch;
+  vision.into_face = r.vision.into_face;
+  vision.position_error = options.vision_position;
+  auto made = fs::DoorOpening<sim::DoorArm>::make(wrist, config, vision);
+  if (!made) {
+    r.stop_step = "setup";
+    r.reason = made.error().message;
+    return r;
+  }
+  auto& task = *made;
+
+  fs::ChainState<sim::DoorArm> state(rig.chain());
+  const fs::Payload payload{};
+  const double dt = rig_config.cycle_period;
+  // Bias from the start pose (no contact): the mean of reading - model over 100 samples.
+  fs::Vector6 bias = fs::Vector6::Zero();
+  fs::Vector6 tare_sum = fs::Vector6::Zero();
+  int tare_n = 0;
+  double t = 0.0;
+  for (int i = 0; i < 100; ++i, t += dt) {
+    const auto s = rig.touch_and_sense(cabinet, t);
+    (void)state.update(rig.measured_q());
+    bias += (s.value - wrist.internal(state, payload)) / 100.0;
+  }
+  fs::Isometry3 command = rig.T_world_ee();
+  fs::DoorStatus status;
+  bool hooked_seen = false;
+  int prev_step = 0;
+  bool pull_captured = false;
+  for (; t < options.max_time; t += dt) {
+    rig.follow(command);
+    const auto sample = rig.touch_and_sense(cabinet, t);
+    (void)state.update(rig.measured_q());
+    const auto iso = fs::isolate(wrist, state, sample, payload, bias);
+    const auto out = task.step(iso, state, t);
+    status = out.status;
+    command = out.T_world_ee;
+    const int k = static_cast<int>(status.step);
+    const double true_force = rig.contact().force.norm();
+    r.max_true_force = std::max(r.max_true_force, true_force);
+    r.max_true_force_step[static_cast<std::size_t>(k)] =
+        std::max(r.max_true_force_step[static_cast<std::size_t>(k)], true_force);
+    if (cabinet.hooked() && !hooked_seen && k == static_cast<int>(fs::DoorStep::pull_ajar)) {
+      hooked_seen = true;
+    }
+    if (k == static_cast<int>(fs::DoorStep::pull_ajar) && prev_step != k) {
+      const auto tips = rig.tips_world();
+      r.true_radius = (Eigen::Vector2d(tips[2].x(), tips[2].y()) - r.true_hinge).norm();
+    }
+    if (k == static_cast<int>(fs::DoorStep::open) && !pull_captured) {
+      pull_captured = true;
+      r.pull_angle = status.findings.angle;
+      r.pull_points = task.arc().size();
+      r.hinge_error_pull =
+          status.findings.hinge_found ? centre_error(status.findings.hinge, r.true_hinge) : nan;
+      const auto arc = task.arc();
+      const auto hyper = fs::fit_circle(arc, fs::CircleMethod::hyper);
+      r.hyper_error_pull = hyper ? centre_error(hyper->centre, r.true_hinge) : inf;
+    }
+    prev_step = k;
+    if (options.log) {
+      r.log.push_back({t, k, status.force, true_force, cabinet.angle()});
+    }
+    if (status.tare_request) {
+      tare_sum += sample.value - wrist.internal(state, payload);
+      if (++tare_n == 100) {
+        bias = tare_sum / 100.0;
+        task.tare_done();
+      }
+    }
+    if (status.stopped || status.done) {
+      break;
+    }
+    if (task.fit_due()) {
+      (void)task.refit();
+    }
+  }
+  // One last fit on the whole arc for the findings.
+  if (task.arc().size() >= 6) {
+    (void)task.refit();
+    status.findings = task.status().findings;
+  }
+  r.status = status;
+  r.sim_time = t;
+  r.steps_reached = static_cast<int>(status.step) + 1;
+  r.success = status.done && !status.stopped;
+  if (!r.success) {
+    r.stop_step = fs::to_string(status.step);
+    r.reason = status.stopped ? status.reason : "simulated time limit reached";
+  }
+  const auto& f = status.findings;
+  const fs::Vector3 into_true = cabinet.into_face();
+  r.plane_angle_error =
+      f.plane_found ? std::acos(std::clamp(f.plane_normal.dot(into_true), -1.0, 1.0)) : nan;
+  r.latch_error = f.latch_found ? (f.latch_point - r.cabinet.latch).norm() : nan;
+  r.hinge_error = f.hinge_found ? centre_error(f.hinge, r.true_hinge) : nan;
+  r.radius_error = f.hinge_found ? f.radius - r.true_radius : nan;
+  r.side_correct = f.hinge_found && ((f.side == fs::HingeSide::left) == r.cabinet.hinge_left);
+  r.door_angle = cabinet.angle();
+  for (std::size_t k = 0; k < fs::door_step_count; ++k) {
+    r.overshoot = std::max(r.overshoot, status.max_force[k] - config.force_limit[k]);
+  }
+  r.arc.assign(task.arc().begin(), task.arc().end());
+  return r;
+}
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) {
+    return nan;
+  }
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const auto hi = std::min(lo + 1, v.size() - 1);
+  if (!std::isfinite(v[hi])) {
+    return v[hi];
+  }
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+MonteCarlo run_monte_carlo(std::uint64_t seed,
+                           int trials,
+                           const TrialOptions& base,
+                           const std::function<void(int, int)>& progress) {
+  MonteCarlo mc;
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<double> hinge;
+  std::vector<double> hyper;
+  std::vector<double> final_hinge;
+  int side_ok = 0;
+  for (int i = 0; i < trials; ++i) {
+    TrialOptions o = base;
+    o.seed = seed + static_cast<std::uint64_t>(i);
+    o.log = false;
+    TrialResult r = run_trial(o);
+    ++mc.trials;
+    if (r.success) {
+      ++mc.successes;
+    } else {
+      mc.failures.push_back({r.seed, r.stop_step, r.reason});
+    }
+    if (r.pull_points > 0) {
+      hinge.push_back(std::isfinite(r.hinge_error_pull) ? r.hinge_error_pull : inf);
+      hyper.push_back(r.hyper_error_pull);
+    }
+    if (r.status.findings.hinge_found) {
+      final_hinge.push_back(r.hinge_error);
+    }
+    side_ok += r.side_correct ? 1 : 0;
+    for (const double m : r.status.max_force) {
+      mc.max_force = std::max(mc.max_force, m);
+    }
+    mc.max_true_force = std::max(mc.max_true_force, r.max_true_force);
+    mc.max_overshoot = std::max(mc.max_overshoot, r.overshoot);
+    r.arc.clear();
+    r.arc.shrink_to_fit();
+    mc.results.push_back(std::move(r));
+    if (progress) {
+      progress(i + 1, trials);
+    }
+  }
+  mc.success_rate = trials > 0 ? static_cast<double>(mc.successes) / trials : 0.0;
+  mc.side_correct_rate = trials > 0 ? static_cast<double>(side_ok) / trials : 0.0;
+  mc.hinge_median = quantile(hinge, 0.5);
+  mc.hinge_p95 = quantile(hinge, 0.95);
+  mc.hyper_median = quantile(hyper, 0.5);
+  mc.hyper_p95 = quantile(hyper, 0.95);
+  mc.final_hinge_median = quantile(final_hinge, 0.5);
+  mc.final_hinge_p95 = quantile(final_hinge, 0.95);
+  mc.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return mc;
+}
+
+}  // namespace door_demo

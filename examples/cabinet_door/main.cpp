@@ -1,0 +1,316 @@
+// cabinet_door: the thesis' cabinet-door demonstration (section 6.2) end to end on the simulated
+// LWA3, ATI Gamma, Barrett hand and cabinet (forcesense_sim), run by DoorOpening
+// (forcesense/tasks/door_opening.hpp). `--help` lists the options.
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+#include <string_view>
+#include <unistd.h>
+
+#include "demo.hpp"
+#include "json.hpp"
+
+namespace {
+
+namespace fs = forcesense;
+using rrc_demo::JsonWriter;
+
+constexpr const char* usage =
+    "usage: cabinet_door [--seed N] [--trials N] [--json] [--csv DIR] [--help]\n"
+    "\n"
+    "Opens a simulated cabinet door with the thesis' five steps (vision estimate, touch and\n"
+    "align, lift the latch, pull ajar fitting the hinge, open to 90 deg) on a simulated Schunk\n"
+    "LWA3 with an ATI Gamma and a Barrett hand, and prints each step's findings against the\n"
+    "truth. The cabinet (radius 0.3-0.6 m, hinge side, latch height, latch force, face\n"
+    "stiffness, hinge friction) and the vision error (up to 2 cm and 5 deg) are drawn from the\n"
+    "seed.\n"
+    "\n"
+    "  --seed N    seed of the cabinet, the vision error, bias and noise (default 1)\n"
+    "  --trials N  Monte Carlo: N cabinets with seeds N0, N0+1, ... (N0 = --seed); a failure's\n"
+    "              seed reruns it alone with --seed\n"
+    "  --json      print one JSON object (SI units) instead of the report\n"
+    "  --csv DIR   write the single run's per-cycle log and arc as CSV files into DIR\n"
+    "  --help      this text\n";
+
+bool parse_uint(std::string_view s, unsigned long long& out) {
+  if (s.empty() || s.size() > 19) {
+    return false;
+  }
+  unsigned long long v = 0;
+  for (const char c : s) {
+    if (c < '0' || c > '9') {
+      return false;
+    }
+    v = v * 10ULL + static_cast<unsigned long long>(c - '0');
+  }
+  out = v;
+  return true;
+}
+
+constexpr double lbf4 = fs::units::from_lbf(4.0);
+
+void step_json(JsonWriter& j, const door_demo::TrialResult& r) {
+  j.key("steps").begin_array();
+  for (std::size_t k = 0; k < fs::door_step_count; ++k) {
+    const auto s = static_cast<fs::DoorStep>(k);
+    const int reached = r.steps_reached;
+    const char* status = static_cast<int>(k) + 1 < reached    ? "done"
+                         : static_cast<int>(k) + 1 == reached ? (r.success ? "done" : "stopped")
+                                                              : "not_reached";
+    j.begin_object();
+    j.key("step").value(static_cast<int>(k) + 1).key("name").value(fs::to_string(s));
+    j.key("status").value(status);
+    j.key("max_force_n").value(r.status.max_force[k]);
+    j.key("max_true_force_n").value(r.max_true_force_step[k]);
+    j.key("limit_n").value(lbf4);
+    j.key("time_s").value(r.status.step_time[k]);
+    const auto& f = r.status.findings;
+    j.key("findings").begin_object();
+    j.key("truth").begin_object();
+    switch (s) {
+      case fs::DoorStep::vision:
+        j.end_object();
+        j.key("latch_estimate_m").begin_array();
+        for (int i = 0; i < 3; ++i) {
+          j.value(r.vision.latch(i));
+        }
+        j.end_array();
+        j.key("vision_error_m").value(r.vision.position_error);
+        j.key("vision_angle_error_rad").value(r.vision.angle_error);
+        break;
+      case fs::DoorStep::touch:
+        j.key("face_yaw_rad").value(r.cabinet.face_yaw).end_object();
+        j.key("plane_found").value(f.plane_found);
+        j.key("plane_angle_error_rad").value(r.plane_angle_error);
+        break;
+      case fs::DoorStep::lift_latch:
+        j.key("latch_m").begin_array();
+        for (int i = 0; i < 3; ++i) {
+          j.value(r.cabinet.latch(i));
+        }
+        j.end_array().key("latch_force_n").value(r.cabinet.latch_force).end_object();
+        j.key("latch_found").value(f.latch_found);
+        j.key("latch_error_m").value(r.latch_error);
+        break;
+      case fs::DoorStep::pull_ajar:
+        j.key("hinge_m").begin_array().value(r.true_hinge.x()).value(r.true_hinge.y()).end_array();
+        j.key("radius_m").value(r.true_radius);
+        j.key("hinge_left").value(r.cabinet.hinge_left).end_object();
+        j.key("hinge_error_m").value(r.hinge_error_pull);
+        j.key("hyper_hinge_error_m").value(r.hyper_error_pull);
+        j.key("pull_angle_rad").value(r.pull_angle);
+        j.key("arc_points").value(static_cast<int>(r.pull_points));
+        break;
+      case fs::DoorStep::open:
+        j.key("door_angle_rad").value(r.door_angle).end_object();
+        j.key("hinge_found").value(f.hinge_found);
+        j.key("hinge_m").begin_array().value(f.hinge.x()).value(f.hinge.y()).end_array();
+        j.key("radius_m").value(f.radius);
+        j.key("hinge_sd_m").value(f.hinge_sd);
+        j.key("hinge_error_m").value(r.hinge_error);
+        j.key("radius_error_m").value(r.radius_error);
+        j.key("hinge_left").value(f.side == fs::HingeSide::left);
+        j.key("side_sigmas").value(f.side_sigmas);
+        j.key("angle_reached_rad").value(f.angle);
+        break;
+    }
+    j.end_object();
+    j.end_object();
+  }
+  j.end_array();
+}
+
+std::string single_json(const door_demo::TrialResult& r) {
+  JsonWriter j;
+  j.begin_object();
+  j.key("seed").value(static_cast<unsigned long long>(r.seed));
+  step_json(j, r);
+  j.key("summary").begin_object();
+  j.key("success").value(r.success);
+  j.key("stop_step").value(r.stop_step);
+  j.key("reason").value(r.reason);
+  double mf = 0.0;
+  for (const double m : r.status.max_force) {
+    mf = std::max(mf, m);
+  }
+  j.key("max_force_n").value(mf);
+  j.key("max_true_force_n").value(r.max_true_force);
+  j.key("overshoot_n").value(r.overshoot);
+  j.key("sim_time_s").value(r.sim_time);
+  j.end_object();
+  j.end_object();
+  return j.str();
+}
+
+std::string mc_json(const door_demo::MonteCarlo& mc) {
+  JsonWriter j;
+  j.begin_object();
+  j.key("trials").value(mc.trials);
+  j.key("successes").value(mc.successes);
+  j.key("success_rate").value(mc.success_rate);
+  j.key("hinge_error_m").begin_object().key("median").value(mc.hinge_median);
+  j.key("p95")
+      .value(mc.hinge_p95)
+      .key("fit")
+      .value("circle through the first contact with the face prior, end of step 4")
+      .end_object();
+  j.key("hyper_hinge_error_m").begin_object().key("median").value(mc.hyper_median);
+  j.key("p95")
+      .value(mc.hyper_p95)
+      .key("fit")
+      .value("free Hyper fit on the same step-4 arcs")
+      .end_object();
+  j.key("final_hinge_error_m").begin_object().key("median").value(mc.final_hinge_median);
+  j.key("p95").value(mc.final_hinge_p95).end_object();
+  j.key("side_correct_rate").value(mc.side_correct_rate);
+  j.key("max_force_n").value(mc.max_force);
+  j.key("max_true_force_n").value(mc.max_true_force);
+  j.key("limit_n").value(lbf4);
+  j.key("max_overshoot_n").value(mc.max_overshoot);
+  j.key("failures").begin_array();
+  for (const auto& f : mc.failures) {
+    j.begin_object().key("seed").value(static_cast<unsigned long long>(f.seed));
+    j.key("step").value(f.step).key("reason").value(f.reason).end_object();
+  }
+  j.end_array();
+  j.end_object();
+  return j.str();
+}
+
+void text_report(const door_demo::TrialResult& r) {
+  std::printf(
+      "cabinet_door, seed %llu: radius %.3f m, hinge %s, latch (%.3f, %.3f, %.3f) m, latch force "
+      "%.2f N\n",
+      static_cast<unsigned long long>(r.seed), r.cabinet.radius,
+      r.cabinet.hinge_left ? "left" : "right", r.cabinet.latch.x(), r.cabinet.latch.y(),
+      r.cabinet.latch.z(), r.cabinet.latch_force);
+  std::printf("vision error %.1f mm, %.2f deg\n", 1e3 * r.vision.position_error,
+              fs::units::to_deg(r.vision.angle_error));
+  const auto& f = r.status.findings;
+  for (std::size_t k = 0; k < fs::door_step_count; ++k) {
+    std::printf("  step %zu %-11s max force %6.2f N (limit %.2f)  time %6.2f s\n", k + 1,
+                fs::to_string(static_cast<fs::DoorStep>(k)), r.status.max_force[k], lbf4,
+                r.status.step_time[k]);
+  }
+  std::printf("  door plane: angle error %.3f deg\n", fs::units::to_deg(r.plane_angle_error));
+  std::printf("  latch point: error %.1f mm\n", 1e3 * r.latch_error);
+  std::printf(
+      "  hinge: (%.4f, %.4f) m, truth (%.4f, %.4f); error %.1f mm (sd %.1f mm); radius %.4f m, "
+      "truth %.4f; side %s (%s)\n",
+      f.hinge.x(), f.hinge.y(), r.true_hinge.x(), r.true_hinge.y(), 1e3 * r.hinge_error,
+      1e3 * f.hinge_sd, f.radius, r.true_radius, f.side == fs::HingeSide::left ? "left" : "right",
+      r.side_correct ? "right" : "wrong");
+  std::printf(
+      "  end of step 4: prior fit error %.1f mm, free Hyper fit on the same arc %.1f mm, pulled to "
+      "%.1f deg\n",
+      1e3 * r.hinge_error_pull, 1e3 * r.hyper_error_pull, fs::units::to_deg(r.pull_angle));
+  std::printf("  angle reached %.1f deg (door truth %.1f deg)\n", fs::units::to_deg(f.angle),
+              fs::units::to_deg(r.door_angle));
+  std::printf("%s\n",
+              r.success ? "door open" : ("stopped in " + r.stop_step + ": " + r.reason).c_str());
+}
+
+bool write_csv(const door_demo::TrialResult& r, const std::string& dir) {
+  std::ofstream log(dir + "/cabinet_door_log.csv");
+  std::ofstream arc(dir + "/cabinet_door_arc.csv");
+  if (!log || !arc) {
+    return false;
+  }
+  log << "t_s,step,force_n,true_force_n,door_angle_rad\n";
+  for (const auto& l : r.log) {
+    log << l.t << ',' << l.step + 1 << ',' << l.force << ',' << l.true_force << ',' << l.door_angle
+        << '\n';
+  }
+  arc << "x_m,y_m\n";
+  for (const auto& p : r.arc) {
+    arc << p.x() << ',' << p.y() << '\n';
+  }
+  return static_cast<bool>(log) && static_cast<bool>(arc);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  unsigned long long seed = 1;
+  unsigned long long trials = 0;
+  bool json = false;
+  std::string csv_dir;
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view a = argv[i];
+    const auto value = [&](const char* name) -> std::string_view {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "cabinet_door: %s needs a value\n%s", name, usage);
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--help" || a == "-h") {
+      std::fputs(usage, stdout);
+      return 0;
+    } else if (a == "--seed") {
+      if (!parse_uint(value("--seed"), seed)) {
+        std::fprintf(stderr, "cabinet_door: --seed needs a non-negative integer\n");
+        return 2;
+      }
+    } else if (a == "--trials") {
+      if (!parse_uint(value("--trials"), trials) || trials < 1 || trials > 100000) {
+        std::fprintf(stderr, "cabinet_door: --trials needs an integer in 1..100000\n");
+        return 2;
+      }
+    } else if (a == "--json") {
+      json = true;
+    } else if (a == "--csv") {
+      csv_dir = std::string(value("--csv"));
+    } else {
+      std::fprintf(stderr, "cabinet_door: unknown option '%s'\n%s", argv[i], usage);
+      return 2;
+    }
+  }
+  const bool tty = isatty(fileno(stderr)) != 0;
+  door_demo::TrialOptions options;
+  if (trials > 0) {
+    const auto mc = door_demo::run_monte_carlo(
+        seed, static_cast<int>(trials), options, [tty](int done, int total) {
+          if (tty) {
+            std::fprintf(stderr, "\r  trials ... %d / %d", done, total);
+          } else if (done == total) {
+            std::fprintf(stderr, "  trials ... %d / %d done\n", done, total);
+          }
+          std::fflush(stderr);
+        });
+    if (tty) {
+      std::fputc('\n', stderr);
+    }
+    if (json) {
+      std::printf("%s\n", mc_json(mc).c_str());
+    } else {
+      std::printf(
+          "%d trials: success %.1f %%; hinge error (prior fit, end of step 4) median %.1f mm, p95 "
+          "%.1f mm; free Hyper fit on the same arcs median %.1f mm, p95 %.1f mm; largest force "
+          "%.2f N (limit %.2f N, overshoot %.2f N); %.1f s\n",
+          mc.trials, 100.0 * mc.success_rate, 1e3 * mc.hinge_median, 1e3 * mc.hinge_p95,
+          1e3 * mc.hyper_median, 1e3 * mc.hyper_p95, mc.max_force, lbf4, mc.max_overshoot,
+          mc.seconds);
+      for (const auto& f : mc.failures) {
+        std::printf("  failure: seed %llu, step %s: %s\n", static_cast<unsigned long long>(f.seed),
+                    f.step.c_str(), f.reason.c_str());
+      }
+    }
+    return 0;
+  }
+  options.seed = seed;
+  options.log = !csv_dir.empty();
+  std::fprintf(stderr, "  cabinet seed %llu ...\n", seed);
+  const auto r = door_demo::run_trial(options);
+  if (!csv_dir.empty() && !write_csv(r, csv_dir)) {
+    std::fprintf(stderr, "cabinet_door: cannot write the CSV files into %s\n", csv_dir.c_str());
+    return 1;
+  }
+  if (json) {
+    std::printf("%s\n", single_json(r).c_str());
+  } else {
+    text_report(r);
+  }
+  return 0;
+}

@@ -1,0 +1,5 @@
+/// \file
+/// \brief Module header: task procedures built on the other areas (the cabinet door).
+#pragma once
+
+#include <forcesense/tasks/door_opening.hpp>

@@ -1,0 +1,192 @@
+// The simulated cabinet and the cabinet demo's robot (forcesense_sim/cabinet.hpp, door_rig.hpp):
+// contact forces, friction, the latch, the hinge friction, the BH8 fingertips, the mounting, the
+// sensor model and the vision error bound.
+#include "forcesense_sim/cabinet.hpp"
+
+#include <array>
+#include <cmath>
+
+#include <forcesense/core/units.hpp>
+#include <forcesense/isolation/external.hpp>
+
+#include "forcesense_sim/door_rig.hpp"
+#include "support/catch.hpp"
+
+namespace fs = forcesense;
+namespace sim = forcesense::sim;
+using Catch::Matchers::WithinAbs;
+using Catch::Matchers::WithinRel;
+
+namespace {
+
+constexpr double tip_r = 0.012;
+
+// Three fingertip centres: tips 1 and 2 far away, tip 3 at `p`.
+std::array<fs::Vector3, 3> only_tip3(const fs::Vector3& p) {
+  return {fs::Vector3(-5.0, 0.0, 0.0), fs::Vector3(-5.0, 1.0, 0.0), p};
+}
+
+}  // namespace
+
+TEST_CASE("a fingertip pressed into the face gets the stiffness times the penetration",
+          "[sim][cabinet]") {
+  sim::CabinetParams p;
+  sim::Cabinet cab(p);
+  // 2 mm into the face, 0.1 m below the latch (clear of the release).
+  const fs::Vector3 tip = p.latch - (tip_r - 0.002) * cab.into_face() - 0.1 * fs::Vector3::UnitZ();
+  std::array<fs::Vector3, 3> f;
+  cab.step(only_tip3(tip), tip_r, f);
+  CHECK_THAT(f[2].norm(), WithinRel(p.face_stiffness * 0.002, 1e-9));
+  CHECK_THAT(f[2].dot(-cab.into_face()), WithinRel(p.face_stiffness * 0.002, 1e-9));
+  CHECK(cab.angle() == 0.0);
+}
+
+TEST_CASE("fingertip friction on the face is capped at mu times the normal force",
+          "[sim][cabinet]") {
+  sim::CabinetParams p;
+  sim::Cabinet cab(p);
+  fs::Vector3 tip = p.latch - (tip_r - 0.002) * cab.into_face() - 0.1 * fs::Vector3::UnitZ();
+  std::array<fs::Vector3, 3> f;
+  cab.step(only_tip3(tip), tip_r, f);
+  const double normal = p.face_stiffness * 0.002;
+  // A small slide sticks: the spring force; a large one slides at the cap.
+  tip.z() += 0.0001;
+  cab.step(only_tip3(tip), tip_r, f);
+  CHECK_THAT(-f[2].z(), WithinRel(p.face_stiffness * 0.0001, 1e-6));
+  tip.z() += 0.01;
+  cab.step(only_tip3(tip), tip_r, f);
+  CHECK_THAT(-f[2].z(), WithinRel(p.tip_friction * normal, 1e-9));
+}
+
+TEST_CASE("the door stays latched until the release is lifted by its force, then opens",
+          "[sim][cabinet]") {
+  sim::CabinetParams p;
+  p.latch_force = fs::units::from_lbf(2.0);
+  sim::Cabinet cab(p);
+  const fs::Vector3 into = cab.into_face();
+  // Fixed fingertip under the release, touching it, just off the face.
+  fs::Vector3 tip = p.latch - 0.01 * into - tip_r * fs::Vector3::UnitZ();
+  std::array<fs::Vector3, 3> f;
+  cab.step(only_tip3(tip), tip_r, f);
+  REQUIRE(cab.hooked());
+  // Pull 5 mm away from the face: latched, the door does not move.
+  tip -= 0.005 * into;
+  for (int i = 0; i < 20; ++i) {
+    cab.step(only_tip3(tip), tip_r, f);
+  }
+  CHECK(cab.angle() == 0.0);
+  CHECK_THAT(f[2].dot(-into), WithinRel(p.grip_stiffness * 0.005, 1e-6));
+  // Press up with less than the latch force: no lift.
+  tip.z() += 0.5 * p.latch_force / p.tab_stiffness;
+  cab.step(only_tip3(tip), tip_r, f);
+  CHECK(cab.lift() == 0.0);
+  CHECK_FALSE(cab.released());
+  // Press up far enough: the release rises by more than its travel and the door turns.
+  tip.z() += 0.006;
+  for (int i = 0; i < 50; ++i) {
+    cab.step(only_tip3(tip), tip_r, f);
+  }
+  CHECK(cab.lift() >= p.latch_travel);
+  CHECK(cab.released());
+  CHECK(cab.angle() > 0.0);
+  // The door stops where the hook's pull balances the hinge friction: 5 mm less the door's turn.
+  const double pull = f[2].dot(-into) * p.radius;
+  CHECK(pull <= p.hinge_friction * 1.05);
+}
+
+TEST_CASE("the door stays where it is put: a torque below the hinge friction does not turn it",
+          "[sim][cabinet]") {
+  sim::CabinetParams p;
+  p.hinge_friction = 1.0;
+  sim::Cabinet cab(p);
+  const fs::Vector3 into = cab.into_face();
+  fs::Vector3 tip =
+      p.latch - 0.01 * into - tip_r * fs::Vector3::UnitZ() + 0.006 * fs::Vector3::UnitZ();
+  std::array<fs::Vector3, 3> f;
+  cab.step(only_tip3(tip), tip_r, f);  // hooked and lifted
+  REQUIRE(cab.released());
+  // A pull whose torque is half the friction: no motion.
+  tip -= 0.5 * p.hinge_friction / (p.radius * p.grip_stiffness) * into;
+  for (int i = 0; i < 20; ++i) {
+    cab.step(only_tip3(tip), tip_r, f);
+  }
+  CHECK(cab.angle() == 0.0);
+}
+
+TEST_CASE("random cabinets stay in the stated ranges", "[sim][cabinet]") {
+  sim::Random rng(7);
+  bool left = false;
+  bool right = false;
+  for (int i = 0; i < 200; ++i) {
+    const auto c = sim::random_cabinet(rng);
+    CHECK(c.radius >= 0.3);
+    CHECK(c.radius <= 0.6);
+    CHECK(c.latch_force <= fs::units::from_lbf(2.5));
+    CHECK(c.face_stiffness >= 2000.0);
+    CHECK(c.face_stiffness <= 8000.0);
+    left = left || c.hinge_left;
+    right = right || !c.hinge_left;
+  }
+  CHECK(left);
+  CHECK(right);
+}
+
+TEST_CASE("the vision estimate's error stays within its bounds", "[sim][rig]") {
+  sim::Random rng(3);
+  sim::Cabinet cab(sim::CabinetParams{});
+  for (int i = 0; i < 200; ++i) {
+    const auto v = sim::estimate_latch(cab, rng, 0.02, fs::units::from_deg(5.0));
+    CHECK((v.latch - cab.params().latch).norm() <= 0.02 + 1e-12);
+    CHECK(std::acos(std::min(1.0, v.into_face.dot(cab.into_face()))) <=
+          fs::units::from_deg(5.0) + 1e-9);
+  }
+}
+
+TEST_CASE("the BH8 fingertips spread 120 degrees apart about the palm normal, ahead of the palm",
+          "[sim][rig]") {
+  const auto tips =
+      sim::bh8_fingertips(fs::units::from_deg(60.0), fs::units::from_deg(40.0), tip_r);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = i + 1; j < 3; ++j) {
+      const Eigen::Vector2d a(tips[i].x(), tips[i].y());
+      const Eigen::Vector2d b(tips[j].x(), tips[j].y());
+      const double ang = std::acos(a.normalized().dot(b.normalized()));
+      CHECK_THAT(fs::units::to_deg(ang), WithinAbs(120.0, 15.0));
+    }
+    CHECK(tips[i].z() > 0.1);
+    CHECK_THAT(tips[i].z(), WithinAbs(tips[0].z(), 1e-9));
+  }
+}
+
+TEST_CASE("the rig's mounting puts gravity along -z and the arm follows a commanded pose",
+          "[sim][rig]") {
+  sim::DoorArm chain;
+  chain.T_world_base = sim::SchunkLwa3Forward::T_global_base();
+  CHECK_THAT((chain.gravity_world() - fs::Vector3(0.0, 0.0, -fs::units::standard_gravity)).norm(),
+             WithinAbs(0.0, 1e-12));
+  fs::Isometry3 start = fs::Isometry3::Identity();
+  start.linear().col(2) = fs::Vector3::UnitX();
+  start.linear().col(0) = fs::Vector3::UnitZ();
+  start.linear().col(1) = fs::Vector3::UnitX().cross(fs::Vector3::UnitZ());
+  start.translation() = fs::Vector3(0.75, 0.43, 0.65);
+  auto rig = sim::DoorRig::make(sim::DoorRigConfig{}, start, 11);
+  REQUIRE(rig.has_value());
+  CHECK((rig->T_world_ee().translation() - start.translation()).norm() < 1e-4);
+  fs::Isometry3 goal = start;
+  goal.translation().x() += 0.01;
+  for (int i = 0; i < 100; ++i) {
+    rig->follow(goal);
+  }
+  CHECK((rig->T_world_ee().translation() - goal.translation()).norm() < 1e-4);
+  // At rest and free, the true hand weight is all the sensor sees apart from bias and noise:
+  // two readings differ by noise only.
+  sim::Cabinet far_cab(sim::CabinetParams{});
+  const auto a = rig->touch_and_sense(far_cab, 0.0);
+  const auto b = rig->touch_and_sense(far_cab, 0.002);
+  CHECK((a.value - b.value).head<3>().norm() < 0.5);
+  CHECK(rig->contact().force.norm() == 0.0);
+  fs::ChainState<sim::DoorArm> s(rig->chain());
+  REQUIRE(s.update(rig->q()));
+  const fs::Vector6 weight = rig->wrist().internal(s, fs::Payload{});
+  CHECK_THAT(weight.head<3>().norm(), WithinRel(1.2 * fs::units::standard_gravity, 1e-9));
+}
