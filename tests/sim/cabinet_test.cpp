@@ -75,7 +75,7 @@ TEST_CASE("the door stays latched until the release is lifted by its force, then
     cab.step(only_tip3(tip), tip_r, f);
   }
   CHECK(cab.angle() == 0.0);
-  CHECK_THAT(f[2].dot(-into), WithinRel(p.grip_stiffness * 0.005, 1e-6));
+  CHECK_THAT(f[2].dot(into), WithinRel(p.grip_stiffness * 0.005, 1e-6));  // holds the tip back
   // Press up with less than the latch force: no lift.
   tip.z() += 0.5 * p.latch_force / p.tab_stiffness;
   cab.step(only_tip3(tip), tip_r, f);
@@ -90,7 +90,7 @@ TEST_CASE("the door stays latched until the release is lifted by its force, then
   CHECK(cab.released());
   CHECK(cab.angle() > 0.0);
   // The door stops where the hook's pull balances the hinge friction: 5 mm less the door's turn.
-  const double pull = f[2].dot(-into) * p.radius;
+  const double pull = f[2].dot(into) * p.radius;
   CHECK(pull <= p.hinge_friction * 1.05);
 }
 
@@ -180,7 +180,9 @@ TEST_CASE("the rig's mounting puts gravity along -z and the arm follows a comman
   CHECK((rig->T_world_ee().translation() - goal.translation()).norm() < 1e-4);
   // At rest and free, the true hand weight is all the sensor sees apart from bias and noise:
   // two readings differ by noise only.
-  sim::Cabinet far_cab(sim::CabinetParams{});
+  sim::CabinetParams far;
+  far.latch = fs::Vector3(3.0, 3.0, 0.6);  // out of reach
+  sim::Cabinet far_cab(far);
   const auto a = rig->touch_and_sense(far_cab, 0.0);
   const auto b = rig->touch_and_sense(far_cab, 0.002);
   CHECK((a.value - b.value).head<3>().norm() < 0.5);
