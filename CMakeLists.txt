@@ -7,6 +7,21 @@ option(FORCESENSE_INSTALL "Generate install rules" ${FORCESENSE_IS_TOP})
 option(FORCESENSE_BUILD_TESTS "Build the tests" ${FORCESENSE_IS_TOP})
 option(FORCESENSE_BUILD_BENCHMARKS "Build the benchmarks" ${FORCESENSE_IS_TOP})
 option(FORCESENSE_BUILD_EXAMPLES "Build the examples" ${FORCESENSE_IS_TOP})
+# libFuzzer targets (fuzz/): Clang only, in a build directory of their own (tools/fuzz.sh).
+option(FORCESENSE_BUILD_FUZZERS "Build the libFuzzer targets (Clang, own build directory)" OFF)
+if(FORCESENSE_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "FORCESENSE_BUILD_FUZZERS needs Clang (libFuzzer, -fsanitize=fuzzer); "
+                        "CMAKE_CXX_COMPILER is ${CMAKE_CXX_COMPILER_ID}. Configure a separate build "
+                        "directory with -DCMAKE_CXX_COMPILER=clang++, or run tools/fuzz.sh")
+  endif()
+  if(FORCESENSE_BUILD_TESTS OR FORCESENSE_BUILD_BENCHMARKS OR FORCESENSE_BUILD_EXAMPLES)
+    message(FATAL_ERROR "FORCESENSE_BUILD_FUZZERS instruments the hardware layer for libFuzzer: "
+                        "configure it in a build directory of its own with "
+                        "-DFORCESENSE_BUILD_TESTS=OFF -DFORCESENSE_BUILD_BENCHMARKS=OFF "
+                        "-DFORCESENSE_BUILD_EXAMPLES=OFF (the `fuzz` preset, tools/fuzz.sh)")
+  endif()
+endif()
 
 include(GNUInstallDirs)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -57,7 +72,8 @@ if(FORCESENSE_INSTALL)
   install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/forcesense)
 endif()
 
-if(FORCESENSE_BUILD_TESTS OR FORCESENSE_BUILD_BENCHMARKS OR FORCESENSE_BUILD_EXAMPLES)
+if(FORCESENSE_BUILD_TESTS OR FORCESENSE_BUILD_BENCHMARKS OR FORCESENSE_BUILD_EXAMPLES OR
+   FORCESENSE_BUILD_FUZZERS)
   include(cmake/forcesense_warnings.cmake)
   include(cmake/sanitizers.cmake)
   include(cmake/dependencies.cmake)
@@ -101,6 +117,10 @@ if(FORCESENSE_BUILD_TESTS)
 endif()
 if(FORCESENSE_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
+endif()
+if(FORCESENSE_BUILD_FUZZERS)
+  add_subdirectory(examples/hardware)
+  add_subdirectory(fuzz)
 endif()
 if(FORCESENSE_BUILD_EXAMPLES)
   add_subdirectory(examples)

@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (fuzz/, the `fuzz` preset: Clang 14, ASan + UBSan, build/fuzz) and
+# runs each for a bounded time, starting from its seed corpus in fuzz/corpus/<name>.
+#   tools/fuzz.sh [SECONDS] [NAME...]     SECONDS per target (default 10); NAMEs: netft_rdt, cycle...
+# New inputs go to build/fuzz/corpus/<name> (kept between runs), crashes to
+# build/fuzz/artifacts/<name>-crash-*; reproduce one with build/fuzz/fuzz/forcesense_fuzz_<name> FILE.
+# Exits non-zero when a target finds a crash, a hang (over 10 s on one input) or a leak.
+# FUZZ_JOBS sets the build's parallel jobs (default 2).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=${1:-10}
+shift || true
+all=(netft_rdt netft_xml rrc_line bh8_reply can_frame calibration fitting payload cycle)
+names=("$@")
+[ ${#names[@]} -gt 0 ] || names=("${all[@]}")
+
+build=build/fuzz
+launcher=()
+command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+t0=$(date +%s)
+cmake --preset fuzz "${launcher[@]}" >/dev/null
+targets=()
+for n in "${names[@]}"; do targets+=("forcesense_fuzz_$n"); done
+cmake --build "$build" -j "${FUZZ_JOBS:-2}" --target "${targets[@]}"
+echo "fuzz: built ${#names[@]} target(s) in $(( $(date +%s) - t0 )) s"
+
+failed=0
+for n in "${names[@]}"; do
+  work="$build/corpus/$n"
+  mkdir -p "$work" "$build/artifacts"
+  log="$build/fuzz_$n.log"
+  rc=0
+  "$build/fuzz/forcesense_fuzz_$n" "$work" "fuzz/corpus/$n" -max_total_time="$seconds" \
+    -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+    -artifact_prefix="$build/artifacts/$n-" >"$log" 2>&1 || rc=$?
+  runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
+  if [ "$rc" -ne 0 ]; then
+    failed=1
+    echo "fuzz: $n FAILED after ${runs:-?} inputs (exit $rc); log $log:"
+    grep -E 'fuzz check failed|ERROR|SUMMARY|Test unit written' "$log" || tail -20 "$log"
+  else
+    echo "fuzz: $n ok, ${runs:-?} inputs in $seconds s, corpus $(ls "$work" | wc -l) files"
+  fi
+done
+echo "fuzz: done in $(( $(date +%s) - t0 )) s"
+exit "$failed"
