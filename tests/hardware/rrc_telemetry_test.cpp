@@ -67,6 +67,8 @@ TEST_CASE("bad telemetry lines are rejected with the reason and field",
       LineError::too_few_fields, 15);
   bad("42 1.25", LineError::too_few_fields, 2);
   bad(good.substr(0, good.size() - 1) + " 0 0", LineError::too_many_fields, 18);
+  bad(good.substr(0, good.size() - 1) + " 0 0 0", LineError::too_many_fields, 18);
+  bad(good.substr(0, good.size() - 1) + " 0 0 0 0 0", LineError::too_many_fields, 18);
   bad("x42 1.25 0 0 0 0 0 0 0 1 2 3 4 5 6 7", LineError::bad_sequence, 1);
   bad("-1 1.25 0 0 0 0 0 0 0 1 2 3 4 5 6 7", LineError::bad_sequence, 1);
   bad("4294967296 1.25 0 0 0 0 0 0 0 1 2 3 4 5 6 7", LineError::bad_sequence, 1);

@@ -98,8 +98,8 @@ LineParse parse_line(std::string_view text) noexcept {
     while (j < text.size() && !is_blank(text[j])) {
       ++j;
     }
-    if (n == field.size()) {
-      return fail(LineError::too_many_fields, static_cast<int>(n + 1));
+    if (n == field.size()) {  // the first field past the format is at fault, however many follow
+      return fail(LineError::too_many_fields, static_cast<int>(max_fields + 1));
     }
     field[n++] = text.substr(i, j - i);
     i = j;
