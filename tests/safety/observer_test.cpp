@@ -503,3 +503,28 @@ TEST_CASE("make() refuses gains, bands, periods and payloads it cannot use",
   c.gain = Vec::Constant(400.0);
   CHECK(fs::MomentumObserver<Arm>::make(Arm{}, c).has_value());
 }
+
+TEST_CASE("finite inputs whose momentum or torque balance overflows give sensor_fault and never ok",
+          "[safety][observer][failsafe]") {
+  // Velocities of 1e200 rad/s are finite, but the momentum M qd and C^T qd overflow: the
+  // residual would be NaN or Inf, and a NaN residual fires no band.
+  for (const auto rule : {fs::ObserverIntegration::trapezoidal, fs::ObserverIntegration::euler}) {
+    for (const double speed : {1e200, 1e160, std::numeric_limits<double>::max()}) {
+      auto observer = fs::MomentumObserver<Arm>::make(Arm{}, config(Vec::Constant(50.0), rule));
+      REQUIRE(observer.has_value());
+      const Vec q = Trajectory{}.q(0.0);
+      double t = 0.0;
+      for (int k = 0; k < 4; ++k) {
+        Vec qd = Vec::Constant(0.2);
+        qd(k % 7) = speed;
+        const auto d = observer->update(q, qd, Vec::Zero(), t);
+        t += dt;
+        INFO("speed " << speed << ", cycle " << k);
+        CHECK_FALSE(d.ok());
+        if (!d.ok() && d.verdict != fs::Verdict::sensor_fault) {
+          CHECK(observer->residual().allFinite());
+        }
+      }
+    }
+  }
+}

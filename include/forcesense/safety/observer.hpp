@@ -36,7 +36,8 @@
 /// non-finite q, qd, tau or stamp, sample status flags that are not ok (`stale`, `saturated`, a
 /// device fault: the transport's `HealthFlags`), a stamp that does not advance or a period longer
 /// than `max_period` (`stale`) give `sensor_fault`; the observer then restarts at the next good
-/// sample, because an integral with a gap is no longer the momentum balance.
+/// sample, because an integral with a gap is no longer the momentum balance. So does a residual
+/// that overflows on finite but huge inputs (`not_finite`): it is never band-tested as NaN.
 ///
 /// \code
 ///   auto observer = forcesense::MomentumObserver<Arm>::make(chain, config);   // setup
@@ -224,6 +225,10 @@ class MomentumObserver {
             (1.0 + (0.5 * dt) * config_.gain.array()))
                .matrix();
       integral_ = known + (0.5 * dt) * r_;
+    }
+    if (!r_.allFinite() || !integral_.allFinite()) {
+      d.health.set(HealthFlag::not_finite);
+      return fault(d);
     }
     beta_ = beta;
     stamp_ = stamp;
