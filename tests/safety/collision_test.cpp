@@ -390,3 +390,47 @@ TEST_CASE(
   }
   CHECK(det.latched());
 }
+
+TEST_CASE("finite inputs that overflow a block sum or a band give sensor_fault and never ok",
+          "[safety][collision][failsafe]") {
+  const Joints joints = ft::k1207i_joints();
+  ft::K1207iState state;
+  REQUIRE(state.update(pose_deg(0, 90, 0, -90, 0, 0, 0)));
+  fs::CollisionConfig<JV> c;
+  c.threshold = rrc_thresholds();
+  c.velocity_gain = JV::Constant(2.0);
+  c.average = 2;
+  c.debounce_m = 2;
+  c.debounce_n = 3;
+  const JV z = JV::Zero();
+  const double big = std::numeric_limits<double>::max();
+  SECTION("a residual whose block sum overflows") {
+    auto det = *Detector::make(c);
+    JV r = JV::Zero();
+    r(1) = big;
+    (void)det.update(joints, state, residual(r), 1.0, fs::Payload{}, z, z);
+    const auto d = det.update(joints, state, residual(r), 1.01, fs::Payload{}, z, z);
+    CHECK(d.fresh);
+    CHECK(d.verdict == fs::Verdict::sensor_fault);
+    CHECK(d.health.has(fs::HealthFlag::not_finite));
+  }
+  SECTION("a commanded speed that makes a band infinite, with a residual far beyond the band") {
+    auto det = *Detector::make(c);
+    JV qd = JV::Zero();
+    qd(0) = big;
+    JV r = JV::Zero();
+    r(0) = 1e6;  // N m: 40 000 times the band at rest
+    (void)det.update(joints, state, residual(r), 1.0, fs::Payload{}, qd, z);
+    const auto d = det.update(joints, state, residual(r), 1.01, fs::Payload{}, qd, z);
+    CHECK(d.fresh);
+    CHECK_FALSE(d.ok());
+    CHECK(d.verdict == fs::Verdict::sensor_fault);
+  }
+  SECTION("stamps whose mean overflows") {
+    auto det = *Detector::make(c);
+    (void)det.update(joints, state, residual(z), big, fs::Payload{}, z, z);
+    const auto d = det.update(joints, state, residual(z), big, fs::Payload{}, z, z);
+    CHECK(d.fresh);
+    CHECK(d.verdict == fs::Verdict::sensor_fault);
+  }
+}

@@ -185,7 +185,9 @@ class CollisionDetector {
   ///
   /// `sensor_fault` when the reading is not ok, the stamp is not finite, the state is invalid or a
   /// commanded vector or the payload is not finite: the block is discarded (the next data point
-  /// needs `average` good samples) and the latch is kept. Between data points the last data
+  /// needs `average` good samples) and the latch is kept. A data point whose mean residual, mean
+  /// stamp or monitored band overflows the double range on finite inputs is `sensor_fault` too
+  /// (`not_finite`). Between data points the last data
   /// point's verdict is repeated with `fresh` false; before the first one the verdict is
   /// `sensor_fault` with `warming_up` (no data yet: never ok). At a data point: `collision` when
   /// latched, else `contact` during a payload mismatch, else `ok`.
@@ -266,6 +268,19 @@ class CollisionDetector {
     if (!a.allFinite()) {
       d.verdict = Verdict::sensor_fault;
       d.health.set(HealthFlag::invalid_state);
+      last_ = d;
+      return d;
+    }
+    // Finite but huge inputs can overflow the block's sums or a band: never band-test an Inf
+    // residual against its debounce or a monitored component against an infinite band.
+    bool overflow = !r.allFinite() || !std::isfinite(d.stamp);
+    for (int i = 0; i < size; ++i) {
+      overflow = overflow || (std::isfinite(config_.threshold(i)) && !std::isfinite(band(i)));
+    }
+    if (overflow) {
+      d.verdict = Verdict::sensor_fault;
+      d.ratio = nan();
+      d.health.set(HealthFlag::not_finite);
       last_ = d;
       return d;
     }
