@@ -233,3 +233,31 @@ TEST_CASE("every bad input gives sensor_fault and keeps the latch", "[safety][th
     CHECK(m.latched());
   }
 }
+
+TEST_CASE("a finite reading whose moved moment overflows gives sensor_fault and never ok",
+          "[safety][threshold][failsafe]") {
+  const Wrist wrist = ft::lwa3_wrist();
+  // Only the moment norm about a point 2 m out is limited; the forces are not.
+  fs::ThresholdProfile<fs::Vector6> p;
+  p.moment_lower = 1.0;
+  p.moment_upper = 4.0;
+  p.point = fs::Vector3(2.0, 1.5, 1.0);
+  auto monitor = Monitor::make(wrist, {p});
+  REQUIRE(monitor.has_value());
+  // n - p x f: its z component is px fy - py fx = Inf - Inf = NaN for these finite forces.
+  const double big = std::numeric_limits<double>::max();
+  fs::Isolated<fs::Vector6> e;
+  e.value = fs::Vector6::Zero();
+  e.value(0) = big;
+  e.value(1) = big;
+  const auto r = monitor->update(e, 1.0);
+  CHECK_FALSE(r.ok());
+  CHECK(r.verdict == fs::Verdict::sensor_fault);
+  CHECK(r.health.has(fs::HealthFlag::not_finite));
+  CHECK(std::isnan(r.ratio));
+  CHECK(monitor->acknowledge());  // nothing was latched by the fault
+  // The monitor still works on the next ordinary reading.
+  e.value.setZero();
+  e.value(5) = 5.0;
+  CHECK(monitor->update(e, 1.01).verdict == fs::Verdict::collision);
+}

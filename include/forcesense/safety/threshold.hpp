@@ -208,15 +208,14 @@ class ThresholdMonitor {
   /// \brief Checks one isolated reading against the active profile.
   ///
   /// `sensor_fault` (every figure NaN, the latch and the contact state unchanged) when the
-  /// reading is not ok or `stamp` is not finite. Otherwise `collision` while a limit is latched
-  /// (latched when any value passes its upper limit), else `contact` while in contact (entered
-  /// when a value passes its lower limit, left when every value is below its lower limit times
-  /// `1 - hysteresis`), else `ok`. `fired` marks the channels above their lower limit; `ratio`
-  /// is the largest |value| / upper limit.
-  /// \param[in] external this cycle's `isolate()` result [policy units, sensor frame]
-  /// \param[in] stamp    the sample's time stamp [s]
-  /// \return the decision
-  /// \note Real-time: noexcept, no allocation.
+  /// reading is not ok or `stamp` is not finite, or when a channel overflows the double range
+  /// (`not_finite`: the moment moved to the contact point or a norm of a finite but huge reading).
+  /// Otherwise `collision` while a limit is latched (latched when any value passes its upper
+  /// limit), else `contact` while in contact (entered when a value passes its lower limit, left
+  /// when every value is below its lower limit times `1 - hysteresis`), else `ok`. `fired` marks
+  /// the channels above their lower limit; `ratio` is the largest |value| / upper limit. \param[in]
+  /// external this cycle's `isolate()` result [policy units, sensor frame] \param[in] stamp    the
+  /// sample's time stamp [s] \return the decision \note Real-time: noexcept, no allocation.
   [[nodiscard]] Result update(const Isolated<Measurement>& external, double stamp) noexcept {
     Result r;
     r.health = external.health;
@@ -249,6 +248,13 @@ class ThresholdMonitor {
     } else {
       v(size) = 0.0;
       v(size + 1) = 0.0;
+    }
+    if (!v.allFinite()) {
+      // Finite but huge readings can overflow the moved moment or a norm (n - p x f, |f|): a
+      // channel that cannot be computed is a fault, never a NaN that passes every limit.
+      r.health.set(HealthFlag::not_finite);
+      last_valid_ = false;
+      return r;
     }
     lower(size) = p.force_lower;
     upper(size) = p.force_upper;
