@@ -1,0 +1,327 @@
+// Property tests of the per-cycle APIs over a million random cases each (fewer in debug and
+// sanitizer builds: see reliability_cases()): ordinary, extreme (finite but huge or tiny) and
+// non-finite inputs, for isolate(), ThresholdMonitor, CollisionDetector, MomentumObserver,
+// HybridForceController and the filters. Each checks the fail-safe rule (never ok on a
+// non-finite or not-ok input, outputs NaN or zero as documented when not ok, finite figures when
+// ok) and the invariants the API documents (latching, hysteresis, reset).
+#include <cmath>
+#include <limits>
+#include <optional>
+
+#include <forcesense/chain/chain.hpp>
+#include <forcesense/control/force_to_position.hpp>
+#include <forcesense/isolation/external.hpp>
+#include <forcesense/robots/franka_panda.hpp>
+#include <forcesense/safety/collision.hpp>
+#include <forcesense/safety/observer.hpp>
+#include <forcesense/safety/threshold.hpp>
+#include <forcesense/signal/filters.hpp>
+
+#include "random_inputs.hpp"
+#include "support/catch.hpp"
+#include "support/isolation_fixtures.hpp"
+
+namespace fs = forcesense;
+namespace ft = forcesense::test;
+
+#define PROPERTY(cond) v.check((cond), k, #cond)
+
+namespace {
+
+constexpr double inf = std::numeric_limits<double>::infinity();
+using JV = ft::K1207i::JointVector;
+
+bool all_nan(const auto& m) {
+  return m.array().isNaN().all();
+}
+
+void report(const ft::Violations& v, long cases) {
+  INFO(cases << " cases; first violation: " << v.first);
+  CHECK(v.count == 0);
+}
+
+}  // namespace
+
+TEST_CASE("isolate is ok only on finite, healthy inputs and is all NaN otherwise",
+          "[reliability][isolation]") {
+  ft::RandomInputs in;
+  ft::Violations v;
+  const long cases = ft::reliability_cases();
+  const auto joints = ft::k1207i_joints();
+  const auto wrist = ft::lwa3_wrist();
+  ft::K1207iState js;
+  ft::Lwa3State ws(ft::lwa3_arm());
+  for (long k = 0; k < cases; ++k) {
+    const ft::Draw d = in.draw();
+    fs::Payload payload;
+    payload.mass = in.value(d, 5.0);
+    payload.cog_tool = in.vector<fs::Vector3>(d, 0.2);
+    const bool payload_ok =
+        std::isfinite(payload.mass) && payload.mass >= 0.0 && payload.cog_tool.allFinite();
+    if (k % 2 == 0) {
+      const JV q = in.vector<JV>(d, 3.2);
+      PROPERTY(js.update(q) == q.allFinite());
+      fs::SensorSample<JV> s;
+      s.value = in.vector<JV>(d, 600.0);
+      s.stamp = in.value(d, 100.0);
+      s.status.bits = in.bits() % 8 == 0 ? static_cast<std::uint32_t>(in.bits() % 512) : 0U;
+      const JV bias = in.vector<JV>(d, 10.0);
+      const auto e = fs::isolate(joints, js, s, payload, bias);
+      const bool inputs_ok = q.allFinite() && s.value.allFinite() && std::isfinite(s.stamp) &&
+                             bias.allFinite() && payload_ok && s.status.ok();
+      PROPERTY(!e.ok() || inputs_ok);
+      PROPERTY(e.ok() ? e.value.allFinite() : all_nan(e.value));
+    } else {
+      const ft::Lwa3::JointVector q = in.vector<ft::Lwa3::JointVector>(d, 3.2);
+      PROPERTY(ws.update(q) == q.allFinite());
+      fs::SensorSample<fs::Vector6> s;
+      s.value = in.vector<fs::Vector6>(d, 100.0);
+      s.stamp = in.value(d, 100.0);
+      const fs::Vector6 bias = in.vector<fs::Vector6>(d, 10.0);
+      const auto e = fs::isolate(wrist, ws, s, payload, bias);
+      const bool inputs_ok = q.allFinite() && s.value.allFinite() && std::isfinite(s.stamp) &&
+                             bias.allFinite() && payload_ok;
+      PROPERTY(!e.ok() || inputs_ok);
+      PROPERTY(e.ok() ? e.value.allFinite() : all_nan(e.value));
+    }
+  }
+  report(v, cases);
+}
+
+TEST_CASE(
+    "the threshold monitor is fail-safe, latches until acknowledged and keeps its "
+    "hysteresis",
+    "[reliability][threshold]") {
+  ft::RandomInputs in;
+  ft::Violations v;
+  const long cases = ft::reliability_cases();
+  using Wrist = ft::Lwa3Wrist;
+  const Wrist wrist = ft::lwa3_wrist();
+  // Moment norm about a point 2 m out (forces not limited): the moment there is n - p x f.
+  fs::ThresholdProfile<fs::Vector6> p;
+  p.moment_lower = 1.0;
+  p.moment_upper = 4.0;
+  p.lower(2) = 20.0;
+  p.upper(2) = 80.0;
+  p.hysteresis = 0.2;
+  p.point = fs::Vector3(2.0, -1.5, 1.0);
+  auto monitor = fs::ThresholdMonitor<Wrist>::make(wrist, {p});
+  REQUIRE(monitor.has_value());
+  fs::Verdict previous = fs::Verdict::ok;
+  bool previous_valid = false;
+  bool previous_below_lower = false;
+  for (long k = 0; k < cases; ++k) {
+    const ft::Draw d = in.draw();
+    // Mostly small readings around the limits, so that contact, latch and clear all happen.
+    fs::Isolated<fs::Vector6> e;
+    e.value = in.vector<fs::Vector6>(d, in.bits() % 4 == 0 ? 40.0 : 2.0);
+    if (in.bits() % 16 == 0) {
+      e.health.set(fs::HealthFlag::stale);
+    }
+    const double stamp = in.value(d, 100.0);
+    const bool was_latched = monitor->latched();
+    if (in.bits() % 8 == 0) {
+      const bool cleared = monitor->acknowledge();
+      PROPERTY(cleared == !monitor->latched());
+      PROPERTY(!was_latched || !cleared || (previous_valid && previous_below_lower));
+    }
+    const bool latched_before = monitor->latched();
+    const auto r = monitor->update(e, stamp);
+    const bool valid = e.ok() && e.value.allFinite() && std::isfinite(stamp);
+    // Reference channels: |f_z|, and the moment norm about the point.
+    const fs::Vector3 f = e.value.head<3>();
+    const fs::Vector3 n = e.value.tail<3>() - p.point.cross(f);
+    const double fz = std::abs(e.value(2));
+    const double mn = n.norm();
+    PROPERTY(!r.ok() || valid);
+    PROPERTY(valid || (r.verdict == fs::Verdict::sensor_fault && std::isnan(r.ratio)));
+    PROPERTY(valid || monitor->latched() == latched_before);
+    PROPERTY(!latched_before || monitor->latched());
+    PROPERTY(!r.ok() || (std::isfinite(r.ratio) && r.ratio <= 1.0 && r.health.ok()));
+    PROPERTY(!r.ok() || (fz <= p.lower(2) && mn <= p.moment_lower));
+    if (valid && std::isfinite(mn)) {
+      PROPERTY((fz > p.upper(2) || mn > p.moment_upper) <= monitor->latched());
+      PROPERTY(!monitor->latched() || r.verdict == fs::Verdict::collision);
+      // Hysteresis: a contact stays until every channel is below lower * (1 - hysteresis).
+      const bool clear =
+          fz < p.lower(2) * (1.0 - p.hysteresis) && mn < p.moment_lower * (1.0 - p.hysteresis);
+      if (previous == fs::Verdict::contact && !clear) {
+        PROPERTY(r.verdict != fs::Verdict::ok);
+      }
+      previous_below_lower = fz <= p.lower(2) && mn <= p.moment_lower;
+    }
+    previous_valid = valid && r.verdict != fs::Verdict::sensor_fault;
+    if (r.verdict != fs::Verdict::sensor_fault) {
+      previous = r.verdict;
+    }
+  }
+  report(v, cases);
+}
+
+TEST_CASE(
+    "the collision detector is never ok on bad input, latches until reset and bands "
+    "every monitored joint",
+    "[reliability][collision]") {
+  ft::RandomInputs in;
+  ft::Violations v;
+  const long cases = ft::reliability_cases();
+  using Joints = ft::K1207iJoints;
+  const Joints joints = ft::k1207i_joints();
+  fs::CollisionConfig<JV> config;
+  config.threshold = JV::Constant(25.0);
+  config.threshold(6) = inf;
+  config.velocity_gain = JV::Constant(2.0);
+  config.acceleration_gain = JV::Constant(0.5);
+  config.average = 2;
+  config.debounce_m = 2;
+  config.debounce_n = 3;
+  auto detector = fs::CollisionDetector<Joints>::make(config);
+  REQUIRE(detector.has_value());
+  ft::K1207iState state;
+  REQUIRE(state.update(JV::Constant(0.3)));
+  for (long k = 0; k < cases; ++k) {
+    const ft::Draw d = in.draw();
+    if (in.bits() % 64 == 0) {
+      detector->reset();
+      PROPERTY(!detector->latched());
+    }
+    fs::Isolated<JV> e;
+    e.value = in.vector<JV>(d, in.bits() % 4 == 0 ? 60.0 : 10.0);
+    const JV qd = in.vector<JV>(d, 2.0);
+    const JV qdd = in.vector<JV>(d, 10.0);
+    const double stamp = in.value(d, 100.0);
+    const bool latched_before = detector->latched();
+    const auto r = detector->update(joints, state, e, stamp, fs::Payload{}, qd, qdd);
+    const bool valid =
+        e.value.allFinite() && qd.allFinite() && qdd.allFinite() && std::isfinite(stamp);
+    PROPERTY(!r.ok() || valid);
+    PROPERTY(valid || r.verdict == fs::Verdict::sensor_fault);
+    PROPERTY(!latched_before || detector->latched());
+    PROPERTY(!r.fresh || !detector->latched() || r.verdict == fs::Verdict::collision ||
+             r.verdict == fs::Verdict::sensor_fault);
+    PROPERTY(!(r.ok() && r.fresh) || (std::isfinite(r.ratio) && std::isfinite(r.stamp)));
+  }
+  report(v, cases);
+}
+
+TEST_CASE("the momentum observer is never ok on bad input and its residual is finite when ok",
+          "[reliability][observer]") {
+  ft::RandomInputs in;
+  ft::Violations v;
+  const long cases = ft::reliability_cases();
+  using Arm = fs::Chain<fs::robots::FrankaPanda>;
+  using Vec = Arm::JointVector;
+  fs::ObserverConfig<Arm> config;
+  config.gain = Vec::Constant(50.0);
+  config.threshold = Vec::Constant(10.0);
+  config.max_period = 0.01;
+  auto observer = fs::MomentumObserver<Arm>::make(Arm{}, config);
+  REQUIRE(observer.has_value());
+  double stamp = 0.0;
+  for (long k = 0; k < cases; ++k) {
+    const ft::Draw d = in.draw();
+    if (in.bits() % 64 == 0) {
+      observer->reset();
+      PROPERTY(!observer->latched());
+    }
+    const Vec q = in.vector<Vec>(d, 3.0);
+    const Vec qd = in.vector<Vec>(d, 2.0);
+    const Vec tau = in.vector<Vec>(d, 50.0);
+    const auto u = in.bits() % 32;
+    stamp = u == 0 ? in.value(d, 1e3) : stamp + (u == 1 ? 0.0 : 0.001);
+    const bool latched_before = observer->latched();
+    const auto r = observer->update(q, qd, tau, stamp);
+    const bool valid = q.allFinite() && qd.allFinite() && tau.allFinite() && std::isfinite(stamp);
+    PROPERTY(!r.ok() || valid);
+    PROPERTY(!r.ok() ||
+             (r.health.ok() && std::isfinite(r.ratio) && observer->residual().allFinite()));
+    PROPERTY(r.ok() || r.verdict == fs::Verdict::collision ||
+             r.verdict == fs::Verdict::sensor_fault);
+    PROPERTY(!latched_before || observer->latched());
+    PROPERTY(!observer->latched() || r.verdict != fs::Verdict::ok);
+    if (!std::isfinite(stamp)) {
+      stamp = 0.0;
+    }
+  }
+  report(v, cases);
+}
+
+TEST_CASE(
+    "the hybrid force controller commands a finite, bounded step only when ok and holds "
+    "otherwise",
+    "[reliability][control]") {
+  ft::RandomInputs in;
+  ft::Violations v;
+  const long cases = ft::reliability_cases();
+  fs::HybridConfig cfg;
+  cfg.axes[0] = fs::position_axis(1e-3);
+  cfg.axes[2] = fs::force_axis(1e-5, 1e-3);
+  cfg.axes[2].integral_gain = 1e-4;
+  cfg.axes[2].integral_limit = 1e-4;
+  cfg.axes[5] = fs::force_axis(1e-3, 1e-2);
+  auto ctl = fs::HybridForceController::make(cfg);
+  REQUIRE(ctl.has_value());
+  REQUIRE(ctl->set_force_target({fs::Vector3(0.0, 0.0, -5.0), fs::Vector3::Zero()}));
+  for (long k = 0; k < cases; ++k) {
+    const ft::Draw d = in.draw();
+    fs::TaskMeasurement m;
+    m.wrench = fs::Wrench{in.vector<fs::Vector3>(d, 50.0), in.vector<fs::Vector3>(d, 5.0)};
+    m.T_task_tool = fs::Isometry3::Identity();
+    m.T_task_tool.translation() = in.vector<fs::Vector3>(d, 0.5);
+    m.T_task_tool.rotate(Eigen::AngleAxisd(in.value(d, 3.0), fs::Vector3::UnitZ()));
+    if (in.bits() % 16 == 0) {
+      m.health.set(fs::HealthFlag::stale);
+    }
+    fs::Decision<6> guard;
+    guard.verdict = static_cast<fs::Verdict>(in.bits() % 4);
+    const auto c = ctl->update(m, guard);
+    const bool valid = m.wrench.all_finite() && m.T_task_tool.matrix().allFinite() &&
+                       m.health.ok() && !fs::must_stop(guard.verdict);
+    PROPERTY(!c.ok() || valid);
+    PROPERTY(c.ok() || c.increment.isZero(0.0));
+    PROPERTY(c.verdict == guard.verdict);
+    PROPERTY(!c.ok() || (c.increment.allFinite() && std::abs(c.increment(0)) <= 1e-3 &&
+                         std::abs(c.increment(2)) <= 1e-3 && std::abs(c.increment(5)) <= 1e-2));
+  }
+  report(v, cases);
+}
+
+TEST_CASE("the filters are ok only on finite samples and NaN otherwise", "[reliability][filters]") {
+  ft::RandomInputs in;
+  ft::Violations v;
+  const long cases = ft::reliability_cases();
+  fs::BlockAverage<double, 4> block;
+  fs::RunningAverage<double, 5> running;
+  auto low = fs::LowPass<double>::from_alpha(0.2);
+  REQUIRE(low.has_value());
+  fs::SpikeGuard<double, 3> spike;
+  long bad_block = -1;  // last sample index of the block holding a bad sample
+  long since_bad = 5;   // valid samples since the last bad one
+  bool low_ok_since_bad = false;
+  for (long k = 0; k < cases; ++k) {
+    const ft::Draw d = in.draw();
+    const double x = in.value(d, 100.0);
+    const bool good = std::isfinite(x);
+    since_bad = good ? since_bad + 1 : 0;
+    if (!good) {
+      bad_block = k - k % 4 + 3;
+    }
+    const auto b = block.push(x);
+    PROPERTY(b.has_value() == (k % 4 == 3));
+    if (b) {
+      PROPERTY(b->ok() ? std::isfinite(b->value) : true);
+      PROPERTY(!b->ok() || bad_block != k);
+    }
+    const auto r = running.push(x);
+    PROPERTY(r.ok() ? std::isfinite(r.value) : std::isnan(r.value));
+    PROPERTY(!r.ok() || since_bad >= 5);
+    const auto l = low->push(x);
+    PROPERTY(l.ok() ? std::isfinite(l.value) : std::isnan(l.value));
+    PROPERTY(good || !l.ok());
+    low_ok_since_bad = good && (low_ok_since_bad || l.ok());
+    const auto s = spike.push(x);
+    PROPERTY(s.ok() ? std::isfinite(s.value) : std::isnan(s.value));
+    PROPERTY(!s.ok() || since_bad >= 3);
+  }
+  report(v, cases);
+}
