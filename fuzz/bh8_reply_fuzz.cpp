@@ -3,11 +3,11 @@
 // >= 0 and text without surrounding white space; positions that parse are finite and within the
 // travel; the command builders refuse non-finite angles.
 #include <array>
-#include <cctype>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <string_view>
 
 #include "barrett_bh8.hpp"
 #include "fuzz_input.hpp"
@@ -28,9 +28,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (reply.has_value()) {
     FORCESENSE_FUZZ_CHECK(reply->status_code >= 0);
     const std::string& t = reply->text;
-    if (!t.empty()) {
-      FORCESENSE_FUZZ_CHECK(!std::isspace(static_cast<unsigned char>(t.front())));
-      FORCESENSE_FUZZ_CHECK(!std::isspace(static_cast<unsigned char>(t.back())));
+    if (!t.empty()) {  // the protocol's white space: space, tab, CR, LF
+      FORCESENSE_FUZZ_CHECK(std::string_view(" \t\r\n").find(t.front()) == std::string_view::npos);
+      FORCESENSE_FUZZ_CHECK(std::string_view(" \t\r\n").find(t.back()) == std::string_view::npos);
     }
     FORCESENSE_FUZZ_CHECK(!bh8::describe_status(reply->status_code).empty() ||
                           reply->status_code == 0);

@@ -3,6 +3,7 @@
 // or readings built from a fuzzed model with fuzzed noise (so the fits get past their checks).
 // A fit either returns an error with a message, or a result whose figures are finite and whose
 // `trusted` flag comes with an empty message: never a crash, a hang or a NaN reported as success.
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -98,7 +99,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const double angle = raw ? in.any_double() : start + span * t;
     q[static_cast<std::size_t>(k)] = V::Constant(0.1);
     counts[static_cast<std::size_t>(k)] = V::Constant(level);
-    const int j = std::max(joint, 1) - 1;
+    const int j = std::clamp(joint, 1, dof) - 1;
     q[static_cast<std::size_t>(k)](j) = angle;
     counts[static_cast<std::size_t>(k)](j) =
         raw ? in.any_double()
