@@ -1555,7 +1555,8 @@ inline Eigen::VectorXd PolynomialFit::power_coefficients() const {
 /// \param[in] order the polynomial order, >= 0
 /// \return the fit (`reason` = `fixed`), or an error: `invalid_argument` (sizes differ, order
 ///   < 0), `not_finite` (index given), `too_few_samples` (needs order + 2 samples so the noise
-///   can be estimated), `degenerate` (fewer distinct x values than order + 1: QR rank).
+///   can be estimated), `degenerate` (fewer distinct x values than order + 1: QR rank),
+///   `out_of_range` (finite data so large that the fit's sums overflow).
 template <class = void>
 Expected<PolynomialFit> fit_polynomial(std::span<const double> x,
                                        std::span<const double> y,
@@ -1583,6 +1584,13 @@ Expected<PolynomialFit> fit_polynomial(std::span<const double> x,
                       "polynomial fit: order " + std::to_string(order) +
                           " needs >= " + std::to_string(order + 1) +
                           " distinct x values (the Vandermonde matrix is rank-deficient)");
+  }
+  if (!fit.coefficients.allFinite() || !std::isfinite(fit.rms) || !std::isfinite(fit.sigma) ||
+      !fit.covariance.allFinite()) {
+    return make_error(Errc::out_of_range,
+                      "polynomial fit: order " + std::to_string(order) +
+                          ": the residual sums or coefficients overflow the double range (values "
+                          "near 1e154 or beyond); rescale x or y");
   }
   fit.count = x.size();
   fit.reason = OrderReason::fixed;
