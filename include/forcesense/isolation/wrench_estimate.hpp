@@ -194,6 +194,94 @@ FORCESENSE_DETAIL_INLINE inline Packed<K> ldlt_packed_inverse(
   return inv;
 }
 
+/// The packed inverse of a symmetric positive definite 6 x 6 `G` by 3 x 3 blocks (adjugates and
+/// the Schur complement: two divisions, short dependency chains), when every pivot of its
+/// `L D L^T` passes `D_j > tol[j]`; false (and `inv` unspecified) otherwise, or when a block
+/// determinant is out of the normal range, in which case the caller factors `G` instead. The
+/// pivots follow from the leading principal minors, `D_j = M_(j+1) / M_j`, so the test needs no
+/// division.
+FORCESENSE_DETAIL_INLINE inline bool block_inverse6(const Packed<6>& G,
+                                                    const std::array<double, 6>& tol,
+                                                    Packed<6>& inv) noexcept {
+  // Adjugate of the symmetric 3 x 3 (a00, a10, a11, a20, a21, a22), packed like `tri`; its
+  // determinant and its 2 x 2 leading minor c[5].
+  const auto adjugate = [](double a00, double a10, double a11, double a20, double a21, double a22,
+                           std::array<double, 6>& c) FORCESENSE_DETAIL_INLINE {
+    c[0] = a11 * a22 - a21 * a21;
+    c[1] = a20 * a21 - a10 * a22;
+    c[2] = a00 * a22 - a20 * a20;
+    c[3] = a10 * a21 - a11 * a20;
+    c[4] = a10 * a20 - a00 * a21;
+    c[5] = a00 * a11 - a10 * a10;
+    return a00 * c[0] + a10 * c[1] + a20 * c[3];
+  };
+  constexpr double smallest = std::numeric_limits<double>::min();
+  constexpr double largest = std::numeric_limits<double>::max();
+  std::array<double, 6> ca;
+  const double det_a = adjugate(G[0], G[1], G[2], G[3], G[4], G[5], ca);
+  const bool a_ok = G[0] > tol[0] && ca[5] > tol[1] * G[0] && det_a > tol[2] * ca[5] &&
+                    det_a >= smallest && det_a <= largest;
+  const double ra = 1.0 / det_a;
+  std::array<double, 6> ai;  // A^-1, packed
+  static_for<6>([&](auto t) FORCESENSE_DETAIL_INLINE { ai[t] = ca[t] * ra; });
+  const auto at = [&](std::size_t i, std::size_t j) { return ai[i >= j ? tri(i, j) : tri(j, i)]; };
+  // B(i, j) = G(i, 3 + j); X = A^-1 B.
+  std::array<double, 9> x;
+  static_for<3>([&](auto ic) FORCESENSE_DETAIL_INLINE {
+    constexpr std::size_t i = decltype(ic)::value;
+    static_for<3>([&](auto jc) FORCESENSE_DETAIL_INLINE {
+      constexpr std::size_t j = decltype(jc)::value;
+      x[3 * i + j] =
+          at(i, 0) * G[tri(3 + j, 0)] + at(i, 1) * G[tri(3 + j, 1)] + at(i, 2) * G[tri(3 + j, 2)];
+    });
+  });
+  // S = C - B^T X, packed.
+  std::array<double, 6> sc;
+  static_for<3>([&](auto ic) FORCESENSE_DETAIL_INLINE {
+    constexpr std::size_t i = decltype(ic)::value;
+    static_for<i + 1>([&](auto jc) FORCESENSE_DETAIL_INLINE {
+      constexpr std::size_t j = decltype(jc)::value;
+      sc[tri(i, j)] =
+          G[tri(3 + i, 3 + j)] -
+          (G[tri(3 + i, 0)] * x[j] + G[tri(3 + i, 1)] * x[3 + j] + G[tri(3 + i, 2)] * x[6 + j]);
+    });
+  });
+  std::array<double, 6> cs;
+  const double det_s = adjugate(sc[0], sc[1], sc[2], sc[3], sc[4], sc[5], cs);
+  const bool s_ok = sc[0] > tol[3] && cs[5] > tol[4] * sc[0] && det_s > tol[5] * cs[5] &&
+                    det_s >= smallest && det_s <= largest;
+  const double rs = 1.0 / det_s;
+  static_for<3>([&](auto ic) FORCESENSE_DETAIL_INLINE {
+    constexpr std::size_t i = decltype(ic)::value;
+    static_for<i + 1>([&](auto jc) FORCESENSE_DETAIL_INLINE {
+      constexpr std::size_t j = decltype(jc)::value;
+      inv[tri(3 + i, 3 + j)] = cs[tri(i, j)] * rs;
+    });
+  });
+  const auto st = [&](std::size_t i, std::size_t j) {
+    return inv[i >= j ? tri(3 + i, 3 + j) : tri(3 + j, 3 + i)];
+  };
+  // Y = X S^-1; G^-1 = [A^-1 + Y X^T, -Y; -Y^T, S^-1].
+  std::array<double, 9> y;
+  static_for<3>([&](auto ic) FORCESENSE_DETAIL_INLINE {
+    constexpr std::size_t i = decltype(ic)::value;
+    static_for<3>([&](auto jc) FORCESENSE_DETAIL_INLINE {
+      constexpr std::size_t j = decltype(jc)::value;
+      y[3 * i + j] = x[3 * i] * st(0, j) + x[3 * i + 1] * st(1, j) + x[3 * i + 2] * st(2, j);
+      inv[tri(3 + j, i)] = -y[3 * i + j];
+    });
+  });
+  static_for<3>([&](auto ic) FORCESENSE_DETAIL_INLINE {
+    constexpr std::size_t i = decltype(ic)::value;
+    static_for<i + 1>([&](auto jc) FORCESENSE_DETAIL_INLINE {
+      constexpr std::size_t j = decltype(jc)::value;
+      inv[tri(i, j)] = ai[tri(i, j)] + (y[3 * i] * x[3 * j] + y[3 * i + 1] * x[3 * j + 1] +
+                                        y[3 * i + 2] * x[3 * j + 2]);
+    });
+  });
+  return a_ok && s_ok;
+}
+
 /// A packed symmetric matrix as a full one.
 template <int K>
 inline Eigen::Matrix<double, K, K> unpack(const Packed<K>& P) noexcept {
@@ -254,23 +342,19 @@ inline SolveInfo normal_solve(const Eigen::Matrix<double, N, C>& A,
                               WrenchEstimate& out) noexcept {
   static_assert(K <= C, "normal_solve: more unknowns than map columns");
   constexpr auto n = static_cast<std::size_t>(K);
-  // G = A^T W A (packed lower) and b = A^T W r.
-  // Transposed first, so that the products run along contiguous columns of K (packets).
-  const Eigen::Matrix<double, K, N> At = A.template leftCols<K>().transpose();
-  const Eigen::Matrix<double, K, N> AtW = At * w.asDiagonal();
-  Eigen::Matrix<double, K, K> Gf;
-  Gf.noalias() = AtW * At.transpose();
-  Eigen::Matrix<double, K, 1> bv;
-  bv.noalias() = AtW * r;
+  // G = A^T W A (packed lower triangle only) and b = A^T W r, as dot products of A's
+  // contiguous columns.
+  Eigen::Matrix<double, N, K> WA;
+  WA.noalias() = w.asDiagonal() * A.template leftCols<K>();
   Packed<K> G;
   std::array<double, n> b;
   static_for<n>([&](auto ic) FORCESENSE_DETAIL_INLINE {
     constexpr std::size_t i = decltype(ic)::value;
     constexpr auto ie = static_cast<Eigen::Index>(i);
-    b[i] = bv(ie);
+    b[i] = WA.col(ie).dot(r);
     static_for<i + 1>([&](auto jc) FORCESENSE_DETAIL_INLINE {
       constexpr std::size_t j = decltype(jc)::value;
-      G[tri(i, j)] = Gf(ie, static_cast<Eigen::Index>(j));
+      G[tri(i, j)] = A.col(ie).dot(WA.col(static_cast<Eigen::Index>(j)));
     });
   });
   // The factorisation of G equals that of the scaled G~ = S G S up to the scaling (D~_j =
@@ -284,12 +368,23 @@ inline SolveInfo normal_solve(const Eigen::Matrix<double, N, C>& A,
     qinv[i] = q[i] > 0.0 ? 1.0 / q[i] : 0.0;
     tol[i] = opt.rank_tolerance * q[i];
   });
-  Packed<K> F = G;
-  std::array<double, n> dinv;
   SolveInfo info;
-  info.rank = ldlt_packed<K>(F, dinv, tol);
+  Packed<K> inv;
+  bool fast = false;
+  if constexpr (K == 6) {
+    fast = block_inverse6(G, tol, inv);
+  }
+  if (fast) {
+    info.rank = K;
+  } else {
+    Packed<K> F = G;
+    std::array<double, n> dinv;
+    info.rank = ldlt_packed<K>(F, dinv, tol);
+    if (info.rank == K) {
+      inv = ldlt_packed_inverse<K>(F, dinv);
+    }
+  }
   if (info.rank == K) {
-    const Packed<K> inv = ldlt_packed_inverse<K>(F, dinv);
     double norm2 = 0.0;
     double inorm2 = 0.0;
     static_for<n>([&](auto ic) FORCESENSE_DETAIL_INLINE {
@@ -452,12 +547,13 @@ template <class S, class State>
     out.health.set(HealthFlag::invalid_input);
     return out;
   }
-  WrenchEstimate e = estimate_wrench<S::size>(sensor.wrench_map(state, body, p_body),
-                                              residual.value, noise_sd, options);
-  e.body = body;
-  e.p_body = p_body;
-  e.frame = Frame::base;
-  return e;
+  // Into `out` (one returned object, no copy of the estimate).
+  detail::estimate_into<S::size>(sensor.wrench_map(state, body, p_body), residual.value, noise_sd,
+                                 options, out);
+  out.body = body;
+  out.p_body = p_body;
+  out.frame = Frame::base;
+  return out;
 }
 
 }  // namespace forcesense
