@@ -15,7 +15,9 @@
 ///     factorisation is that of `G~` up to the scaling, so a scaled pivot below
 ///     `rank_tolerance` (`D_j < tol G_jj`) is an unobservable direction: that gives the rank.
 ///     When it is full, `G^-1` gives the estimate `G^-1 A^T W r`, its covariance `G^-1` and,
-///     through the scaling, the condition number;
+///     through the scaling, the condition number. For the full wrench, `G^-1` is first tried by
+///     3 x 3 blocks (adjugates and the Schur complement), the same pivot test taken from the
+///     leading principal minors; the factorisation is the fallback when that test fails;
 ///   - near a singularity (rank deficient, or condition number above `max_condition`) the solve
 ///     is damped: `(G~ + lambda^2 I) y = S A^T W r`, covariance `S H^-1 G~ H^-1 S` (the noise
 ///     part only: the damping's bias is not in it), and the result says `near_singular`.
