@@ -5,7 +5,7 @@
 # New inputs go to build/fuzz/corpus/<name> (kept between runs), crashes to
 # build/fuzz/artifacts/<name>-crash-*; reproduce one with build/fuzz/fuzz/forcesense_fuzz_<name> FILE.
 # Exits non-zero when a target finds a crash, a hang (over 10 s on one input) or a leak.
-# FUZZ_JOBS sets the build's parallel jobs (default 2).
+# FUZZ_JOBS sets the build's parallel jobs (default 2); FUZZ_SEED fixes libFuzzer's seed (CI).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-10}
@@ -31,7 +31,7 @@ for n in "${names[@]}"; do
   log="$build/fuzz_$n.log"
   rc=0
   "$build/fuzz/forcesense_fuzz_$n" "$work" "fuzz/corpus/$n" -max_total_time="$seconds" \
-    -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+    -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 ${FUZZ_SEED:+-seed="$FUZZ_SEED"} \
     -artifact_prefix="$build/artifacts/$n-" >"$log" 2>&1 || rc=$?
   runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
   if [ "$rc" -ne 0 ]; then
