@@ -218,13 +218,15 @@ void BM_IsolateCollision_K1207i_2cm(benchmark::State& s) {
 void BM_IsolateCollision_K1207i_4cm(benchmark::State& s) {
   static const CollisionWorkload w(0.04);
   isolate_collision_bench(s, w);
-  void BM_IsolateMotion_JointTorque_K1207i(benchmark::State & s) {
-    isolate_motion(s, joints_workload());
-  }
+}
 
-  void BM_IsolateMotion_SixAxis_Lwa3(benchmark::State & s) {
-    isolate_motion(s, wrist_workload());
-  }
+void BM_IsolateMotion_JointTorque_K1207i(benchmark::State& s) {
+  isolate_motion(s, joints_workload());
+}
+
+void BM_IsolateMotion_SixAxis_Lwa3(benchmark::State& s) {
+  isolate_motion(s, wrist_workload());
+}
 
 }  // namespace
 
@@ -236,7 +238,6 @@ BENCHMARK(BM_Isolate_Skin100_K1207i)->Name("BM_Isolate/Skin100/K1207i");
 BENCHMARK(BM_IsolateCycle_JointTorque_K1207i)->Name("BM_IsolateCycle/JointTorque/K1207i");
 BENCHMARK(BM_IsolateCycle_SixAxis_Lwa3)->Name("BM_IsolateCycle/SixAxis/Lwa3");
 BENCHMARK(BM_IsolateCycle_Skin100_K1207i)->Name("BM_IsolateCycle/Skin100/K1207i");
-
 BENCHMARK(BM_IsolateMotion_JointTorque_K1207i)->Name("BM_IsolateMotion/JointTorque/K1207i");
 BENCHMARK(BM_IsolateMotion_SixAxis_Lwa3)->Name("BM_IsolateMotion/SixAxis/Lwa3");
 

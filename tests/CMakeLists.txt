@@ -63,12 +63,11 @@ endif()
 if(TARGET forcesense_demo_tests AND TARGET rrc_collision_core)
   target_link_libraries(forcesense_demo_tests PRIVATE rrc_collision_core)
 endif()
-# The cabinet-door task's tests drive it on the simulated cabinet; the demo tests run its trials.
-foreach(area IN ITEMS tasks realtime)
-  if(TARGET forcesense_${area}_tests AND TARGET forcesense_sim)
-    target_link_libraries(forcesense_${area}_tests PRIVATE forcesense_sim)
-  endif()
-endforeach()
+# The cabinet-door task's tests drive it on the simulated cabinet (the real-time test too, below);
+# the demo tests run its trials.
+if(TARGET forcesense_tasks_tests AND TARGET forcesense_sim)
+  target_link_libraries(forcesense_tasks_tests PRIVATE forcesense_sim)
+endif()
 if(TARGET forcesense_demo_tests AND TARGET cabinet_door_core)
   target_link_libraries(forcesense_demo_tests PRIVATE cabinet_door_core)
 endif()
@@ -95,6 +94,9 @@ endif()
 forcesense_add_test_area(realtime support/alloc_counter.cpp)
 if(TARGET forcesense_realtime_tests)
   target_compile_definitions(forcesense_realtime_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+  if(TARGET forcesense_sim)
+    target_link_libraries(forcesense_realtime_tests PRIVATE forcesense_sim)
+  endif()
 endif()
 
 # Robot descriptions generated from the URDF fixtures (tests/data/urdf) by forcesense_add_robot():
