@@ -371,7 +371,7 @@ int main(int argc, char** argv) {
   register_robot<fs::robots::FrankaPanda>();
   register_synthetic<6>();
   register_synthetic<12>();
-#if FORCESENSE_BENCH_LONG_CHAINS
+#if defined(FORCESENSE_BENCH_LONG_CHAINS)
   register_synthetic<24>();
   register_synthetic<48>();
 #endif
