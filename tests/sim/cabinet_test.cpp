@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstddef>
 
 #include <forcesense/core/units.hpp>
 #include <forcesense/isolation/external.hpp>
@@ -146,8 +147,8 @@ TEST_CASE("the BH8 fingertips spread 120 degrees apart about the palm normal, ah
           "[sim][rig]") {
   const auto tips =
       sim::bh8_fingertips(fs::units::from_deg(60.0), fs::units::from_deg(40.0), tip_r);
-  for (int i = 0; i < 3; ++i) {
-    for (int j = i + 1; j < 3; ++j) {
+  for (std::size_t i = 0; i < 3; ++i) {
+    for (std::size_t j = i + 1; j < 3; ++j) {
       const Eigen::Vector2d a(tips[i].x(), tips[i].y());
       const Eigen::Vector2d b(tips[j].x(), tips[j].y());
       const double ang = std::acos(a.normalized().dot(b.normalized()));
