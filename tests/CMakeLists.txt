@@ -45,6 +45,7 @@ if(FORCESENSE_SANITIZE)
   set_source_files_properties(
     world/fitting_montecarlo_test.cpp world/fitting_test.cpp sensors/calibration_test.cpp
     safety/observer_test.cpp safety/sensitivity_test.cpp isolation/payload_montecarlo_test.cpp
+    isolation/collision_test.cpp isolation/friction_fit_test.cpp
     signal/filters_drift_test.cpp signal/filters_exact_test.cpp support/compiled_fits.cpp
     PROPERTIES COMPILE_OPTIONS -O1)
 endif()
