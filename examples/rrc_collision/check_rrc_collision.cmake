@@ -1,6 +1,7 @@
 # Runs the demo program twice with the same seed and --json (ARGS, "|"-separated), and checks:
 # stdout is one JSON object with the promised keys, the two runs print the same bytes, every
-# fault stopped, and each run finished within MAX_SECONDS.
+# fault stopped, no collision during or after a fault lost, and each run finished within
+# MAX_SECONDS.
 string(REPLACE "|" ";" args "${ARGS}")
 set(outputs "")
 foreach(run 1 2)
@@ -21,7 +22,8 @@ if(NOT out1 STREQUAL out2)
   message(FATAL_ERROR "the same seed printed different JSON")
 endif()
 foreach(key calibration model_check thresholds_nm collisions_injected collisions_detected missed
-            false_alarms latency_s faults_injected faults_stopped detectability)
+            false_alarms latency_s faults_injected faults_stopped fault_collisions_injected
+            fault_collisions_lost fault_kinds detectability)
   string(JSON value ERROR_VARIABLE e GET "${out1}" ${key})
   if(e)
     message(FATAL_ERROR "key '${key}' missing: ${e}")
@@ -32,6 +34,11 @@ string(JSON stopped GET "${out1}" faults_stopped)
 if(NOT injected EQUAL stopped OR injected LESS 1)
   message(FATAL_ERROR "${stopped} of ${injected} faults stopped the arm")
 endif()
+string(JSON fc GET "${out1}" fault_collisions_injected)
+string(JSON fc_lost GET "${out1}" fault_collisions_lost)
+if(NOT fc_lost EQUAL 0 OR fc LESS 1)
+  message(FATAL_ERROR "${fc_lost} of ${fc} collisions during or after a fault were lost")
+endif()
 string(JSON n LENGTH "${out1}" calibration)
 if(NOT n EQUAL 7)
   message(FATAL_ERROR "calibration has ${n} joints, expected 7")
@@ -41,4 +48,4 @@ string(JSON t7 TYPE "${out1}" detectability thresholds_nm 6)
 if(NOT t7 STREQUAL "NULL")
   message(FATAL_ERROR "joint 7's threshold should be null (not monitored), got ${t7}")
 endif()
-message(STATUS "rrc_collision --json: identical twice, ${stopped}/${injected} faults stopped, worst undetected ${worst} N")
+message(STATUS "rrc_collision --json: identical twice, ${stopped}/${injected} faults stopped, ${fc_lost}/${fc} collisions around them lost, worst undetected ${worst} N")

@@ -259,19 +259,39 @@ ResidualStats residual_stats(const std::vector<sim::RawSample>& log, const Calib
 
 // ---- step 6: faults ------------------------------------------------------------------------
 
-std::vector<sim::Fault> random_faults(sim::Random& rng, double t0, double t1, int n) {
+// The fault run's layout: one fault per slot of `fault_slot` seconds, each kind in turn; its
+// window starts 0.5-1 s into the slot and lasts 1-2 s.
+constexpr double fault_slot = 5.5;
+
+std::vector<sim::Fault> random_faults(
+    sim::Random& rng, double t0, int n, const JointVector& thresholds, const Calibration& cal) {
   std::vector<sim::Fault> out;
-  const double slot = (t1 - t0) / n;
   for (int k = 0; k < n; ++k) {
     sim::Fault f;
-    f.kind = static_cast<sim::FaultKind>(k % 5);
-    f.start_s = t0 + slot * k + rng.uniform(0.2, 0.4) * slot;
+    f.kind = static_cast<sim::FaultKind>(k % sim::fault_kind_count);
+    f.start_s = t0 + fault_slot * k + rng.uniform(0.5, 1.0);
     f.end_s = f.start_s + rng.uniform(1.0, 2.0);
     f.joint = rng.integer(1, monitored);
-    // A spike beyond anything the joint can carry (>= 2000 counts, some 300 N m); the sign of a
-    // saturation.
-    f.value = (rng.uniform() < 0.5 ? -1.0 : 1.0) *
-              (f.kind == sim::FaultKind::spike ? rng.uniform(2000.0, 6000.0) : 1.0);
+    const double sign = rng.uniform() < 0.5 ? -1.0 : 1.0;
+    const auto j = static_cast<Eigen::Index>(f.joint - 1);
+    switch (f.kind) {
+      case sim::FaultKind::spike:
+        // Beyond anything the joint can carry (>= 2000 counts, some 300 N m).
+        f.value = sign * rng.uniform(2000.0, 6000.0);
+        break;
+      case sim::FaultKind::bias_drift:
+        // A fast drift [counts/s] that reaches 2-4 times the joint's threshold by the window's
+        // end; a slower one stays inside the band, where it cannot be told from model error.
+        f.value =
+            sign * rng.uniform(2.0, 4.0) * thresholds(j) / cal.gain(j) / (f.end_s - f.start_s);
+        break;
+      case sim::FaultKind::late:
+        f.value = rng.uniform(0.04, 0.1);  // [s], beyond the 50 ms watchdog
+        break;
+      default:
+        f.value = sign;  // the sign of a saturation
+        break;
+    }
     out.push_back(f);
   }
   return out;
@@ -429,6 +449,58 @@ DetectorOutcome evaluate(const std::string& name,
   return d;
 }
 
+// The fault run's collisions: for each fault one whose onset lies inside the window and one
+// shortly after it, each longer than `promise_duration` and strong enough for its point and
+// direction: 1.5-2.5 times the largest force that might go undetected there with the band of
+// that time (factor 2), at most 150 N; a point and direction that would need more is drawn
+// again. `pair[f]` gets the indices of fault f's two collisions.
+std::vector<sim::Collision> fault_collisions(sim::Random& rng,
+                                             const sim::Trajectory& traj,
+                                             const std::vector<sim::Fault>& faults,
+                                             const Config& cfg,
+                                             std::vector<std::pair<int, int>>& pair) {
+  const Sensors sensors;
+  std::vector<sim::Collision> out;
+  const auto draw = [&](double t0, double duration) {
+    sim::Collision c;
+    c.start_s = t0;
+    c.end_s = t0 + duration;
+    double v = 0.0;
+    double a = 0.0;
+    for (double t = t0 - 0.2; t <= c.end_s; t += 0.02) {
+      const sim::Reference ref = traj.at(std::max(0.0, t));
+      v = std::max(v, ref.qd.cwiseAbs().maxCoeff());
+      a = std::max(a, ref.qdd.cwiseAbs().maxCoeff());
+    }
+    const JointVector band = cfg.threshold + v * cfg.velocity_gain + a * cfg.acceleration_gain;
+    State s;
+    (void)s.update(traj.at(t0).q);
+    for (int attempt = 0; attempt < 200; ++attempt) {
+      c.body = rng.integer(3, 7);
+      c.point = sim::random_link_point(rng, c.body);
+      const fs::Vector3 dir = sim::random_direction(rng);
+      const auto und = fs::undetected_force_along(sensors, s, c.body, c.point, band, dir, 2.0);
+      if (und.detectable && 1.5 * und.force_n <= 150.0) {
+        c.force = rng.uniform(1.5, std::min(2.5, 150.0 / und.force_n)) * und.force_n * dir;
+        break;
+      }
+      c.force = 150.0 * dir;
+    }
+    out.push_back(c);
+    return static_cast<int>(out.size()) - 1;
+  };
+  pair.clear();
+  for (const auto& f : faults) {
+    const int during =
+        draw(f.start_s + rng.uniform(0.0, 0.6) * (f.end_s - f.start_s), rng.uniform(0.6, 0.9));
+    const double after_t0 =
+        std::max(f.end_s, out[static_cast<std::size_t>(during)].end_s) + rng.uniform(0.3, 0.6);
+    const int after = draw(after_t0, rng.uniform(0.6, 0.9));
+    pair.emplace_back(during, after);
+  }
+  return out;
+}
+
 // ---- step 5: detectability -----------------------------------------------------------------
 
 void detectability(const std::vector<sim::RawSample>& log,
@@ -484,6 +556,28 @@ void detectability(const std::vector<sim::RawSample>& log,
 
 }  // namespace
 
+std::vector<FaultKindSummary> summarise(const std::vector<FaultOutcome>& faults) {
+  std::vector<FaultKindSummary> out(static_cast<std::size_t>(sim::fault_kind_count));
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    out[k].kind = static_cast<sim::FaultKind>(k);
+  }
+  for (const auto& f : faults) {
+    FaultKindSummary& s = out[static_cast<std::size_t>(f.fault.kind)];
+    ++s.injected;
+    s.stopped += f.stopped ? 1 : 0;
+    if (f.stopped) {
+      s.latency_max_s = std::max(s.latency_max_s, f.latency_s);
+    }
+    s.ok_after_stop += f.ok_after_stop;
+    s.during += f.during >= 0 ? 1 : 0;
+    s.during_stopped += f.during >= 0 && f.during_stopped ? 1 : 0;
+    s.after += f.after >= 0 ? 1 : 0;
+    s.after_detected += f.after >= 0 && f.after_detected ? 1 : 0;
+    s.lost += f.lost();
+  }
+  return out;
+}
+
 // ---- the detector loop ----------------------------------------------------------------------
 
 MonitorRun monitor(const std::vector<sim::RawSample>& stream,
@@ -510,24 +604,30 @@ MonitorRun monitor(const std::vector<sim::RawSample>& stream,
   constexpr int stuck_after = 20;
   std::array<int, 7> same{};
   JointVector last = JointVector::Constant(std::numeric_limits<double>::quiet_NaN());
-  std::vector<int> block_faults;  // faults that touched the samples of the current data point
+  std::vector<int> block_faults;      // faults that touched the samples of the current data point
+  std::vector<int> block_collisions;  // collisions active on its faulty samples
   // The loop runs every 20 ms whether or not a sample arrived: when none did, the watchdog
-  // (`is_stale`, 50 ms: two and a half periods) stops the arm.
+  // (`is_stale`, 50 ms: two and a half periods) stops the arm. A sample that arrives more than
+  // half a period after its time missed its cycle: it is stale as well.
   constexpr double period = 0.02;
-  double last_stamp = stream.empty() ? 0.0 : stream.front().stamp;
+  constexpr double max_age = 0.5 * period;
+  double last_arrival = stream.empty() ? 0.0 : stream.front().stamp + stream.front().delay;
   for (const auto& x : stream) {
-    for (double tick = last_stamp + period; tick < x.stamp - 0.5 * period; tick += period) {
+    const double arrival = x.stamp + x.delay;
+    for (double tick = last_arrival + period; tick < arrival - 0.5 * period; tick += period) {
       if (guard->is_stale(tick)) {
         out.stops_s.push_back(tick);
         out.stop_verdicts.push_back(static_cast<int>(fs::Verdict::sensor_fault));
         detector->reset();  // no data: the next verdict needs a whole new block
+        block_faults.clear();
+        block_collisions.clear();
       }
     }
-    last_stamp = x.stamp;
+    last_arrival = std::max(last_arrival, arrival);
     fs::SensorSample<JointVector> sample;
     sample.stamp = x.stamp;
     sample.sequence = x.sequence;
-    if (!guard->check(x.sequence, x.stamp).ok()) {
+    if (!guard->check(x.sequence, x.stamp).ok() || arrival - x.stamp > max_age) {
       sample.status.set(fs::HealthFlag::stale);
     }
     for (int i = 0; i < monitored; ++i) {
@@ -557,13 +657,23 @@ MonitorRun monitor(const std::vector<sim::RawSample>& stream,
         std::find(block_faults.begin(), block_faults.end(), x.fault) == block_faults.end()) {
       block_faults.push_back(x.fault);
     }
+    if (x.fault >= 0 && x.collision >= 0 &&
+        std::find(block_collisions.begin(), block_collisions.end(), x.collision) ==
+            block_collisions.end()) {
+      block_collisions.push_back(x.collision);
+    }
     if (d.fresh && d.verdict == fs::Verdict::ok) {
       for (int f : block_faults) {
         ++out.ok_on_faulty[static_cast<std::size_t>(f)];
+        out.ok_faulty.emplace_back(d.latest, f);
+      }
+      for (int c : block_collisions) {
+        out.ok_collision_faulty.emplace_back(d.latest, c);
       }
     }
     if (d.fresh) {
       block_faults.clear();
+      block_collisions.clear();
     }
     const bool warming = d.health.has(fs::HealthFlag::warming_up) &&
                          d.health.bits == static_cast<std::uint32_t>(fs::HealthFlag::warming_up);
@@ -703,30 +813,66 @@ Result run(const Options& o) {
   }
   report(o, "collision run", 1.0);
 
-  // Fault run: faults injected while the arm moves.
+  // Fault run: faults injected while the arm moves, each with a collision during its window
+  // and one shortly after it.
   report(o, "fault run", 0.0);
   {
+    const int n = sim::fault_kind_count * std::max(1, (o.fault_moves + 4) / 8);
     sim::Trajectory traj(deg(0, 60, 0, -60, 0, 30, 0));
     traj.dwell(1.0);
     sim::MoveOptions moving;
     moving.dwell_min = 0.1;
     moving.dwell_max = 0.3;
     traj.add_random_moves(rng_fault, o.fault_moves, moving);
-    const auto clean = sim::simulate(traj, {}, {}, sim::RunConfig{}, rng_fault,
+    const double t0 = 2.0;
+    while (traj.duration() < t0 + fault_slot * n + 1.0) {
+      traj.add_random_moves(rng_fault, 1, moving);
+    }
+    const auto faults = random_faults(rng_fault, t0, n, res.thresholds, res.used);
+    std::vector<std::pair<int, int>> pair;
+    res.fault_collisions = fault_collisions(rng_fault, traj, faults, thesis, pair);
+    const auto clean = sim::simulate(traj, res.fault_collisions, {}, sim::RunConfig{}, rng_fault,
                                      [&](double f) { report(o, "fault run", f); });
-    const auto faults =
-        random_faults(rng_fault, 2.0, traj.duration() - 3.0, std::max(5, o.fault_moves));
     const auto stream = sim::inject_faults(clean, faults, sim::SensorConfig{});
     const MonitorRun m = monitor(stream, res.used, thesis, false, faults.size(), false);
+    const double grace = 0.25;  // as for the collision run: a data point's averaging + a sample
     for (std::size_t f = 0; f < faults.size(); ++f) {
       FaultOutcome fo;
       fo.fault = faults[f];
       fo.ok_on_faulty = m.ok_on_faulty[f];
+      double first_stop = inf;
       for (std::size_t k = 0; k < m.stops_s.size(); ++k) {
         if (m.stops_s[k] >= faults[f].start_s && m.stops_s[k] <= faults[f].end_s + 0.5) {
           fo.stopped = true;
           fo.latency_s = m.stops_s[k] - faults[f].start_s;
           fo.verdict = std::string(fs::to_string(static_cast<fs::Verdict>(m.stop_verdicts[k])));
+          first_stop = m.stops_s[k];
+          break;
+        }
+      }
+      for (const auto& [t, fi] : m.ok_faulty) {
+        fo.ok_after_stop += fi == static_cast<int>(f) && t > first_stop ? 1 : 0;
+      }
+      fo.during = pair[f].first;
+      fo.after = pair[f].second;
+      const auto& cd = res.fault_collisions[static_cast<std::size_t>(fo.during)];
+      for (std::size_t k = 0; k < m.stops_s.size(); ++k) {
+        if (m.stops_s[k] >= cd.start_s && m.stops_s[k] <= cd.end_s + grace) {
+          fo.during_stopped = true;
+          fo.during_latency_s = m.stops_s[k] - cd.start_s;
+          fo.during_verdict =
+              std::string(fs::to_string(static_cast<fs::Verdict>(m.stop_verdicts[k])));
+          break;
+        }
+      }
+      for (const auto& [t, c] : m.ok_collision_faulty) {
+        fo.during_ok_on_faulty += c == fo.during ? 1 : 0;
+      }
+      const auto& ca = res.fault_collisions[static_cast<std::size_t>(fo.after)];
+      for (const double t : m.alarms_s) {
+        if (t >= ca.start_s && t <= ca.end_s + grace) {
+          fo.after_detected = true;
+          fo.after_latency_s = t - ca.start_s;
           break;
         }
       }

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <forcesense/safety/collision.hpp>
@@ -139,14 +140,46 @@ struct DetectorOutcome {
   std::vector<double> alarms_s;  ///< alarm times
 };
 
-/// Step 6: one injected fault.
+/// Step 6: one injected fault, and the two collisions injected with it: one that starts inside
+/// the fault's window and one shortly after it.
 struct FaultOutcome {
-  sim::Fault fault;        ///< what was injected
-  bool stopped = false;    ///< a stop verdict followed within the fault (+ 0.5 s)
-  double latency_s = 0.0;  ///< fault start to the first stop
-  std::string verdict;     ///< the stop's verdict
-  int ok_on_faulty = 0;    ///< fresh "ok" verdicts computed from faulty samples
+  sim::Fault fault;               ///< what was injected
+  bool stopped = false;           ///< a stop verdict followed within the fault (+ 0.5 s)
+  double latency_s = 0.0;         ///< fault start to the first stop
+  std::string verdict;            ///< the stop's verdict
+  int ok_on_faulty = 0;           ///< fresh "ok" verdicts computed from faulty samples
+  int ok_after_stop = 0;          ///< of them, after the fault's first stop
+  int during = -1;                ///< index into Result::fault_collisions of the one during, or -1
+  bool during_stopped = false;    ///< a stop verdict while it pushed (+ 0.25 s)
+  std::string during_verdict;     ///< that stop's verdict
+  double during_latency_s = 0.0;  ///< its onset to that stop
+  int during_ok_on_faulty = 0;    ///< fresh "ok" verdicts on faulty samples while it pushed
+  int after = -1;                 ///< index of the one after the window, or -1
+  bool after_detected = false;    ///< a collision verdict while it pushed (+ 0.25 s)
+  double after_latency_s = 0.0;   ///< its onset to that verdict
+
+  /// Collisions of this fault with neither a stop (during) nor a detection (after).
+  [[nodiscard]] int lost() const {
+    return (during >= 0 && !during_stopped ? 1 : 0) + (after >= 0 && !after_detected ? 1 : 0);
+  }
 };
+
+/// Step 6 per fault kind.
+struct FaultKindSummary {
+  sim::FaultKind kind = sim::FaultKind::nan;
+  int injected = 0;
+  int stopped = 0;
+  double latency_max_s = 0.0;  ///< slowest first stop
+  int ok_after_stop = 0;       ///< fresh ok verdicts on faulty data after the fault's stop
+  int during = 0;              ///< collisions during a fault window
+  int during_stopped = 0;      ///< of them, covered by a stop verdict
+  int after = 0;               ///< collisions after a fault window
+  int after_detected = 0;      ///< of them, detected as collisions
+  int lost = 0;                ///< during not stopped + after not detected
+};
+
+/// Per-kind totals of `faults`, one entry per kind in `sim::FaultKind` order.
+std::vector<FaultKindSummary> summarise(const std::vector<FaultOutcome>& faults);
 
 /// One logged 50 Hz sample for the plots and CSV files.
 struct LogRow {
@@ -172,8 +205,9 @@ struct Result {
   std::vector<sim::Collision> collisions;
   Detectability detectability;
   std::vector<FaultOutcome> faults;
-  std::vector<LogRow> collision_log;  ///< the thesis detector on the collision run
-  std::vector<LogRow> free_log;       ///< the thesis detector on the free-motion check run
+  std::vector<sim::Collision> fault_collisions;  ///< ground truth of the fault run
+  std::vector<LogRow> collision_log;             ///< the thesis detector on the collision run
+  std::vector<LogRow> free_log;  ///< the thesis detector on the free-motion check run
   double wall_time_s = 0.0;
 };
 
@@ -187,7 +221,10 @@ struct MonitorRun {
   std::vector<double> stops_s;     ///< every stop verdict (collision or sensor fault)
   std::vector<int> stop_verdicts;  ///< their verdicts
   std::vector<int> ok_on_faulty;   ///< per fault index: fresh ok verdicts on faulty data
-  std::vector<LogRow> log;         ///< per sample (when asked)
+  std::vector<std::pair<double, int>> ok_faulty;            ///< each of them: (time, fault index)
+  std::vector<std::pair<double, int>> ok_collision_faulty;  ///< (time, collision index): fresh
+                                                            ///< ok on faulty colliding samples
+  std::vector<LogRow> log;                                  ///< per sample (when asked)
 };
 
 MonitorRun monitor(const std::vector<sim::RawSample>& stream,

@@ -217,10 +217,14 @@ std::string text_report(const Result& r) {
       fs::units::from_lbf(1.0), std::min({dt.table_6_4_x, dt.table_6_4_y, dt.table_6_4_z}),
       fs::units::to_lbf(std::min({dt.table_6_4_x, dt.table_6_4_y, dt.table_6_4_z})));
 
-  add(s, "6. Fault run (faults injected on the sensor stream while the arm moves)\n");
+  add(s,
+      "6. Fault run (faults injected on the sensor stream while the arm moves; with each, one\n"
+      "   collision starting inside its window and one shortly after it)\n");
   int stopped = 0;
+  int lost = 0;
   for (const auto& f : r.faults) {
     stopped += f.stopped ? 1 : 0;
+    lost += f.lost();
     add(s, "   %-10s joint %d at %7.2f s for %.2f s: %s",
         std::string(sim::to_string(f.fault.kind)).c_str(), f.fault.joint, f.fault.start_s,
         f.fault.end_s - f.fault.start_s, f.stopped ? "stop" : "NOT STOPPED");
@@ -228,11 +232,41 @@ std::string text_report(const Result& r) {
       add(s, " (%s after %.2f s)", f.verdict.c_str(), f.latency_s);
     }
     if (f.ok_on_faulty > 0) {
-      add(s, "; %d ok data points from faulty samples before the stop", f.ok_on_faulty);
+      add(s, "; %d ok data points from faulty samples before the stop",
+          f.ok_on_faulty - f.ok_after_stop);
+    }
+    if (f.ok_after_stop > 0) {
+      add(s, "; %d AFTER it", f.ok_after_stop);
+    }
+    add(s, "\n");
+    if (f.during >= 0) {
+      const auto& c = r.fault_collisions[static_cast<std::size_t>(f.during)];
+      add(s, "     collision during (link %d, %.0f N at %.2f s): %s", c.body, c.force.norm(),
+          c.start_s, f.during_stopped ? "stop" : "LOST");
+      if (f.during_stopped) {
+        add(s, " (%s after %.2f s)", f.during_verdict.c_str(), f.during_latency_s);
+      }
+    }
+    if (f.after >= 0) {
+      const auto& c = r.fault_collisions[static_cast<std::size_t>(f.after)];
+      add(s, "; after (link %d, %.0f N at %.2f s): %s", c.body, c.force.norm(), c.start_s,
+          f.after_detected ? "detected" : "LOST");
+      if (f.after_detected) {
+        add(s, " (after %.2f s)", f.after_latency_s);
+      }
     }
     add(s, "\n");
   }
-  add(s, "   %d of %zu faults stopped the arm\n\n", stopped, r.faults.size());
+  add(s,
+      "   kind        injected  stopped  latency max  ok after stop  during: stopped  after: "
+      "detected  lost\n");
+  for (const auto& k : summarise(r.faults)) {
+    add(s, "   %-10s  %8d  %7d  %9.2f s  %13d  %7d: %7d  %6d: %8d  %4d\n",
+        std::string(sim::to_string(k.kind)).c_str(), k.injected, k.stopped, k.latency_max_s,
+        k.ok_after_stop, k.during, k.during_stopped, k.after, k.after_detected, k.lost);
+  }
+  add(s, "   %d of %zu faults stopped the arm; %d of %zu collisions lost\n\n", stopped,
+      r.faults.size(), lost, r.fault_collisions.size());
   add(s, "run time %.1f s\n", r.wall_time_s);
   return s;
 }
@@ -422,6 +456,54 @@ std::string json_report(const Result& r) {
     w.key("verdict").value(f.verdict);
     w.key("latency_s").value(f.stopped ? f.latency_s : std::nan(""));
     w.key("ok_data_points_from_faulty_samples").value(f.ok_on_faulty);
+    w.key("ok_data_points_from_faulty_samples_after_stop").value(f.ok_after_stop);
+    const auto collision = [&](const char* name, int index, bool covered, const char* covered_key,
+                               double latency) {
+      w.key(name);
+      if (index < 0) {
+        w.null();
+        return;
+      }
+      const auto& c = r.fault_collisions[static_cast<std::size_t>(index)];
+      w.begin_object();
+      w.key("index").value(index);
+      w.key("start_s").value(c.start_s);
+      w.key("end_s").value(c.end_s);
+      w.key("body").value(c.body);
+      w.key("force_n").value(c.force.norm());
+      w.key(covered_key).value(covered);
+      w.key("latency_s").value(covered ? latency : std::nan(""));
+      w.end_object();
+    };
+    collision("collision_during", f.during, f.during_stopped, "stopped", f.during_latency_s);
+    if (f.during >= 0) {
+      w.key("collision_during_verdict").value(f.during_verdict);
+      w.key("collision_during_ok_from_faulty_samples").value(f.during_ok_on_faulty);
+    }
+    collision("collision_after", f.after, f.after_detected, "detected", f.after_latency_s);
+    w.key("collisions_lost").value(f.lost());
+    w.end_object();
+  }
+  w.end_array();
+  int lost = 0;
+  for (const auto& f : r.faults) {
+    lost += f.lost();
+  }
+  w.key("fault_collisions_injected").value(static_cast<int>(r.fault_collisions.size()));
+  w.key("fault_collisions_lost").value(lost);
+  w.key("fault_kinds").begin_array();
+  for (const auto& k : summarise(r.faults)) {
+    w.begin_object();
+    w.key("kind").value(sim::to_string(k.kind));
+    w.key("injected").value(k.injected);
+    w.key("stopped").value(k.stopped);
+    w.key("latency_max_s").value(k.latency_max_s);
+    w.key("ok_after_stop").value(k.ok_after_stop);
+    w.key("collisions_during").value(k.during);
+    w.key("collisions_during_stopped").value(k.during_stopped);
+    w.key("collisions_after").value(k.after);
+    w.key("collisions_after_detected").value(k.after_detected);
+    w.key("lost").value(k.lost);
     w.end_object();
   }
   w.end_array();

@@ -110,15 +110,85 @@ TEST_CASE("every promised collision is detected and the collision run has no fal
 
 TEST_CASE("every injected fault stops the arm", "[demo][faults]") {
   const auto& r = result();
-  REQUIRE(r.faults.size() >= 5);
+  REQUIRE(r.faults.size() >= 7);
   std::set<int> kinds;
   for (const auto& f : r.faults) {
     INFO(forcesense::sim::to_string(f.fault.kind) << " at " << f.fault.start_s << " s");
     CHECK(f.stopped);
-    CHECK(f.latency_s < 0.5);
+    // A drift stops when it crosses the band: within the first half of its window here.
+    CHECK(f.latency_s < (f.fault.kind == forcesense::sim::FaultKind::bias_drift
+                             ? 0.5 * (f.fault.end_s - f.fault.start_s) + 0.25
+                             : 0.5));
     kinds.insert(static_cast<int>(f.fault.kind));
   }
-  CHECK(kinds.size() == 5);
+  CHECK(kinds.size() == static_cast<std::size_t>(forcesense::sim::fault_kind_count));
+}
+
+TEST_CASE("no collision during or shortly after a fault is lost", "[demo][faults]") {
+  const auto& r = result();
+  REQUIRE(r.faults.size() >= 7);
+  REQUIRE(r.fault_collisions.size() == 2 * r.faults.size());
+  int lost = 0;
+  for (const auto& f : r.faults) {
+    INFO(forcesense::sim::to_string(f.fault.kind) << " at " << f.fault.start_s << " s");
+    REQUIRE(f.during >= 0);
+    REQUIRE(f.after >= 0);
+    const auto& during = r.fault_collisions[static_cast<std::size_t>(f.during)];
+    const auto& after = r.fault_collisions[static_cast<std::size_t>(f.after)];
+    // The ground truth is where it says: one onset inside the window, one after it.
+    CHECK(during.start_s >= f.fault.start_s);
+    CHECK(during.start_s < f.fault.end_s);
+    CHECK(after.start_s >= f.fault.end_s);
+    CHECK(after.start_s < f.fault.end_s + 2.0);
+    // During: a stop verdict (the fault's or the collision's) while it pushes, never only ok.
+    CHECK(f.during_stopped);
+    CHECK(f.during_latency_s <= during.end_s - during.start_s + 0.25);
+    // After: the recovered detector sees it as a collision.
+    CHECK(f.after_detected);
+    lost += f.lost();
+  }
+  CHECK(lost == 0);
+  int summary_lost = 0;
+  int injected = 0;
+  for (const auto& k : rrc_demo::summarise(r.faults)) {
+    summary_lost += k.lost;
+    injected += k.injected;
+    CHECK(k.injected >= 1);
+    CHECK(k.stopped == k.injected);
+    CHECK(k.during_stopped == k.during);
+    CHECK(k.after_detected == k.after);
+  }
+  CHECK(summary_lost == 0);
+  CHECK(injected == static_cast<int>(r.faults.size()));
+}
+
+TEST_CASE("no ok verdict is computed from faulty samples once a fault is detectable",
+          "[demo][faults]") {
+  const auto& r = result();
+  REQUIRE(!r.faults.empty());
+  using forcesense::sim::FaultKind;
+  for (const auto& f : r.faults) {
+    INFO(forcesense::sim::to_string(f.fault.kind)
+         << " at " << f.fault.start_s << " s: " << f.ok_on_faulty << " ok from faulty data, "
+         << f.ok_after_stop << " after the stop");
+    // After the fault's first stop, never an ok on its samples.
+    CHECK(f.ok_after_stop == 0);
+    switch (f.fault.kind) {
+      case FaultKind::stuck:
+        // A stuck channel looks like a quiet one for 20 samples (two data points).
+        CHECK(f.ok_on_faulty <= 2);
+        break;
+      case FaultKind::bias_drift:
+        // A drift inside the band cannot be told from model error.
+        CHECK(f.ok_on_faulty <= 10);
+        break;
+      default:
+        // Lost, late, NaN, saturated samples are flagged one by one; a spike fires at once.
+        CHECK(f.ok_on_faulty == 0);
+        CHECK(f.during_ok_on_faulty == 0);
+        break;
+    }
+  }
 }
 
 TEST_CASE("the largest undetected force at the flange is finite along x, y and z",

@@ -256,3 +256,57 @@ TEST_CASE("injected faults drop, poison, spike, freeze and saturate the stream a
   CHECK(out[60 - 3].fault == 4);
   CHECK(out[70 - 3].fault == -1);
 }
+
+TEST_CASE(
+    "an injected bias drift ramps the channel and late samples arrive after those that "
+    "overtake them",
+    "[sim][sensor][faults]") {
+  std::vector<sim::RawSample> clean(50);
+  for (std::size_t k = 0; k < clean.size(); ++k) {
+    clean[k].stamp = 0.02 * static_cast<double>(k);
+    clean[k].sequence = static_cast<std::uint32_t>(k);
+    clean[k].counts.setConstant(100.0);
+  }
+  const sim::SensorConfig cfg;
+  const std::vector<sim::Fault> faults{{sim::FaultKind::bias_drift, 0.1, 0.3, 2, 500.0},
+                                       {sim::FaultKind::late, 0.5, 0.555, 1, 0.065}};
+  const auto out = sim::inject_faults(clean, faults, cfg);
+  REQUIRE(out.size() == clean.size());
+  CHECK(out[5].counts(1) == 100.0);  // 0.10 s: the drift starts from zero
+  CHECK_THAT(out[10].counts(1), WithinAbs(100.0 + 500.0 * 0.1, 1e-9));
+  CHECK(out[10].fault == 0);
+  CHECK(out[15].counts(1) == 100.0);  // 0.30 s: the window is over
+  CHECK(out[15].fault == -1);
+  // Samples 25..27 (0.50-0.54 s) arrive 0.065 s late: each after the next on-time sample.
+  std::vector<std::uint32_t> order;
+  for (std::size_t k = 25; k < 31; ++k) {
+    order.push_back(out[k].sequence);
+  }
+  CHECK(order == std::vector<std::uint32_t>{28, 25, 29, 26, 30, 27});
+  CHECK_THAT(out[26].delay, WithinAbs(0.065, 1e-12));
+  CHECK(out[26].fault == 1);
+  CHECK(out[25].delay == 0.0);
+  CHECK(out[25].fault == -1);
+}
+
+TEST_CASE("the fault injector saturates and clamps a wrench at its per-axis rails",
+          "[sim][sensor][faults]") {
+  forcesense::Vector6 rail;
+  rail << 130.0, 130.0, 400.0, 10.0, 10.0, 10.0;
+  sim::FaultInjector<forcesense::Vector6> inj(
+      {{sim::FaultKind::saturation, 0.0, 0.1, 4, -1.0}, {sim::FaultKind::spike, 0.2, 0.3, 3, 1e4}},
+      rail);
+  forcesense::Vector6 w = forcesense::Vector6::Constant(1.0);
+  auto e = inj.apply(0.05, w);
+  CHECK(w(3) == -10.0);
+  CHECK(e.fault == 0);
+  CHECK(!e.drop);
+  w.setConstant(1.0);
+  e = inj.apply(0.2, w);
+  CHECK(w(2) == 400.0);  // the spike reads the rail
+  CHECK(e.fault == 1);
+  w.setConstant(1.0);
+  e = inj.apply(0.25, w);
+  CHECK(w(2) == 1.0);  // once
+  CHECK(e.fault == -1);
+}

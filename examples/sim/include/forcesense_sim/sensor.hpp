@@ -6,21 +6,17 @@
 /// integer quantisation, so that `torque = gain * counts + offset` (thesis eq. 5-1) recovers
 /// tau to within the noise.
 ///
-/// Faults, each over [start, end) on one joint's channel (dropout: the whole sample):
-/// - dropout: samples are lost (their sequence numbers are skipped);
-/// - nan: the channel reads NaN;
-/// - spike: one sample jumps by `value` counts;
-/// - stuck: the channel repeats the value it had at `start`;
-/// - saturation: the channel reads the converter's rail (`full_scale`, sign of `value`).
+/// Faults (faults.hpp: dropout, NaN, spike, stuck, saturation, bias drift, late delivery) act on
+/// the counts, in counts (a drift in counts per second), with the converter's rail
+/// `full_scale`.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <limits>
-#include <string_view>
 #include <vector>
 
+#include "forcesense_sim/faults.hpp"
 #include "forcesense_sim/random.hpp"
 #include "forcesense_sim/truth.hpp"
 
@@ -62,91 +58,34 @@ struct RawSample {
   JointVector tau_contact = JointVector::Zero();  ///< true J^T F of the contacts [N m]
   int collision = -1;                             ///< index of the active true collision, or -1
   int fault = -1;                                 ///< index of the active injected fault, or -1
-};
-
-/// \brief Kinds of injected sensor faults.
-enum class FaultKind { dropout, nan, spike, stuck, saturation };
-
-/// \brief Name of a fault kind.
-constexpr std::string_view to_string(FaultKind k) noexcept {
-  switch (k) {
-    case FaultKind::dropout:
-      return "dropout";
-    case FaultKind::nan:
-      return "nan";
-    case FaultKind::spike:
-      return "spike";
-    case FaultKind::stuck:
-      return "stuck";
-    case FaultKind::saturation:
-      return "saturation";
-  }
-  return "unknown";
-}
-
-/// \brief One injected fault (ground truth).
-struct Fault {
-  FaultKind kind = FaultKind::nan;  ///< what
-  double start_s = 0.0;             ///< first affected time [s]
-  double end_s = 0.0;               ///< end (exclusive) [s]
-  int joint = 1;                    ///< affected channel, 1-based (dropout: all)
-  double value = 0.0;               ///< spike size or rail sign [counts]
+  double delay = 0.0;  ///< delivered this long after `stamp` (a late sample) [s]
 };
 
 /// \brief Applies the faults to a sample stream (the truth fields are left as they were).
-/// \param[in] in     the clean stream
-/// \param[in] faults the faults
+/// \param[in] in     the clean stream, in time order
+/// \param[in] faults the faults (faults.hpp)
 /// \param[in] cfg    the sensors (for the rails)
-/// \return the faulty stream (dropped samples removed, `fault` set on the samples a fault
-///         altered)
+/// \return the faulty stream in the order the transport delivers it (dropped samples removed,
+///         late ones with their `delay` and after the samples that overtake them), `fault` set on
+///         the samples a fault altered
 inline std::vector<RawSample> inject_faults(const std::vector<RawSample>& in,
                                             const std::vector<Fault>& faults,
                                             const SensorConfig& cfg) {
   std::vector<RawSample> out;
   out.reserve(in.size());
-  std::vector<double> stuck(faults.size(), std::numeric_limits<double>::quiet_NaN());
-  std::vector<bool> spiked(faults.size(), false);
+  FaultInjector<JointVector> injector(faults, JointVector::Constant(cfg.full_scale));
   for (const RawSample& s0 : in) {
     RawSample s = s0;
-    bool drop = false;
-    for (std::size_t f = 0; f < faults.size(); ++f) {
-      const Fault& F = faults[f];
-      if (s.stamp < F.start_s || s.stamp >= F.end_s) {
-        continue;
-      }
-      // `fault` marks the samples the fault altered (a spike: one sample).
-      if (F.kind != FaultKind::spike || !spiked[f]) {
-        s.fault = static_cast<int>(f);
-      }
-      const auto j = static_cast<Eigen::Index>(F.joint - 1);
-      switch (F.kind) {
-        case FaultKind::dropout:
-          drop = true;
-          break;
-        case FaultKind::nan:
-          s.counts(j) = std::numeric_limits<double>::quiet_NaN();
-          break;
-        case FaultKind::spike:
-          if (!spiked[f]) {
-            s.counts(j) = std::clamp(s.counts(j) + F.value, -cfg.full_scale, cfg.full_scale);
-            spiked[f] = true;
-          }
-          break;
-        case FaultKind::stuck:
-          if (std::isnan(stuck[f])) {
-            stuck[f] = s.counts(j);
-          }
-          s.counts(j) = stuck[f];
-          break;
-        case FaultKind::saturation:
-          s.counts(j) = F.value < 0.0 ? -cfg.full_scale : cfg.full_scale;
-          break;
-      }
-    }
-    if (!drop) {
+    const FaultEffect e = injector.apply(s.stamp, s.counts);
+    s.fault = e.fault;
+    s.delay = e.delay;
+    if (!e.drop) {
       out.push_back(s);
     }
   }
+  std::stable_sort(out.begin(), out.end(), [](const RawSample& a, const RawSample& b) {
+    return a.stamp + a.delay < b.stamp + b.delay;
+  });
   return out;
 }
 
