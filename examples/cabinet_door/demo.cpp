@@ -98,9 +98,14 @@ TrialResult run_trial(const TrialOptions& options) {
   bool hooked_seen = false;
   int prev_step = 0;
   bool pull_captured = false;
+  sim::WrenchLink link(options.faults, options.pushes, rig.wrist().range());
   for (; t < options.max_time; t += dt) {
     rig.follow(command);
-    const auto sample = rig.touch_and_sense(cabinet, t);
+    const auto arrived = link.receive(rig.touch_and_sense(cabinet, t), t);
+    if (!arrived) {
+      continue;  // no sample this cycle, the watchdog not yet out: the command holds
+    }
+    const auto& sample = *arrived;
     (void)state.update(rig.measured_q());
     const auto iso = fs::isolate(wrist, state, sample, payload, bias);
     const auto out = task.step(iso, state, t);
@@ -158,6 +163,9 @@ TrialResult run_trial(const TrialOptions& options) {
   if (!r.success) {
     r.stop_step = fs::to_string(status.step);
     r.reason = status.stopped ? status.reason : "simulated time limit reached";
+    if (status.stopped && !link.cause().empty()) {
+      r.reason += " (" + link.cause() + ")";
+    }
   }
   const auto& f = status.findings;
   const fs::Vector3 into_true = cabinet.into_face();

@@ -15,6 +15,7 @@
 
 #include "forcesense_sim/cabinet.hpp"
 #include "forcesense_sim/door_rig.hpp"
+#include "forcesense_sim/wrench_faults.hpp"
 
 namespace door_demo {
 
@@ -25,6 +26,8 @@ struct TrialOptions {
   double vision_angle = 0.0872664625997;  ///< vision error bound (5°) [rad]
   double max_time = 120.0;                ///< simulated time limit [s]
   bool log = false;                       ///< keep the per-cycle log (CSV, plots)
+  std::vector<forcesense::sim::Fault> faults;  ///< injected on the F/T samples (wrench_faults.hpp)
+  std::vector<forcesense::sim::Push> pushes;   ///< true contact pushes on the hand
 };
 
 /// One logged cycle.
@@ -43,7 +46,7 @@ struct TrialResult {
   forcesense::sim::VisionEstimate vision;
   bool success = false;            ///< door open to 90° without a stop
   std::string stop_step;           ///< the step that stopped (empty on success)
-  std::string reason;              ///< why ("" on success)
+  std::string reason;              ///< why ("" on success), with what the sample checks found
   forcesense::DoorStatus status;   ///< the task's last status (findings, forces, times)
   int steps_reached = 0;           ///< 1..5
   double plane_angle_error = 0.0;  ///< |found face direction - true| [rad]
