@@ -11,7 +11,7 @@ endif()
 if(NOT TARGET forcesense_sim)
   add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../sim ${CMAKE_CURRENT_BINARY_DIR}/sim)
 endif()
-add_library(cabinet_door_core STATIC demo.cpp)
+add_library(cabinet_door_core STATIC demo.cpp fault_trials.cpp)
 target_include_directories(cabinet_door_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cabinet_door_core PUBLIC forcesense_sim forcesense::forcesense)
 if(FORCESENSE_SANITIZE)
@@ -26,6 +26,8 @@ if(COMMAND forcesense_configure_target)
   forcesense_configure_target(cabinet_door_core)
   forcesense_configure_target(cabinet_door)
   add_test(NAME "example: cabinet_door --help" COMMAND cabinet_door --help)
+  # Fault mode: exits non-zero unless every injected fault ends in a stop inside its window.
+  add_test(NAME "example: cabinet_door --faults" COMMAND cabinet_door --faults --seed 3)
   # The program with --json, twice with the same seed: the same bytes, the promised keys.
   add_test(NAME "example: cabinet_door json"
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cabinet_door> "-DARGS=--seed|3|--json|--trials|4"

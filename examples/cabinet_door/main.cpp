@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "demo.hpp"
+#include "fault_trials.hpp"
 #include "json.hpp"
 
 namespace {
@@ -17,7 +18,7 @@ namespace fs = forcesense;
 using rrc_demo::JsonWriter;
 
 constexpr const char* usage =
-    "usage: cabinet_door [--seed N] [--trials N] [--json] [--csv DIR] [--help]\n"
+    "usage: cabinet_door [--seed N] [--trials N] [--faults] [--json] [--csv DIR] [--help]\n"
     "\n"
     "Opens a simulated cabinet door with the thesis' five steps (vision estimate, touch and\n"
     "align, lift the latch, pull ajar fitting the hinge, open to 90 deg) on a simulated Schunk\n"
@@ -29,6 +30,9 @@ constexpr const char* usage =
     "  --seed N    seed of the cabinet, the vision error, bias and noise (default 1)\n"
     "  --trials N  Monte Carlo: N cabinets with seeds N0, N0+1, ... (N0 = --seed); a failure's\n"
     "              seed reruns it alone with --seed\n"
+    "  --faults    fault mode: each fault kind (dropout, NaN, spike, stuck, saturation, bias\n"
+    "              drift, late samples) injected on the F/T samples of cabinet --seed, alone\n"
+    "              and with a 30 N push during it; prints each stop and its reason\n"
     "  --json      print one JSON object (SI units) instead of the report\n"
     "  --csv DIR   write the single run's per-cycle log and arc as CSV files into DIR\n"
     "  --help      this text\n";
@@ -235,6 +239,7 @@ int main(int argc, char** argv) {
   unsigned long long seed = 1;
   unsigned long long trials = 0;
   bool json = false;
+  bool faults = false;
   std::string csv_dir;
   for (int i = 1; i < argc; ++i) {
     const std::string_view a = argv[i];
@@ -260,12 +265,66 @@ int main(int argc, char** argv) {
       }
     } else if (a == "--json") {
       json = true;
+    } else if (a == "--faults") {
+      faults = true;
     } else if (a == "--csv") {
       csv_dir = std::string(value("--csv"));
     } else {
       std::fprintf(stderr, "cabinet_door: unknown option '%s'\n%s", argv[i], usage);
       return 2;
     }
+  }
+  if (faults) {
+    const auto ft = door_demo::run_fault_trials(seed);
+    int stopped = 0;
+    int named = 0;
+    int pushes_stopped = 0;
+    for (const auto& f : ft) {
+      stopped += f.stopped_in_window ? 1 : 0;
+      named += !f.with_push && f.reason_names_fault ? 1 : 0;
+      pushes_stopped += f.with_push && f.stopped_by_push_end ? 1 : 0;
+    }
+    if (json) {
+      JsonWriter j;
+      j.begin_object();
+      j.key("seed").value(seed);
+      j.key("fault_trials").value(static_cast<int>(ft.size()));
+      j.key("stopped_in_window").value(stopped);
+      j.key("reasons_naming_the_fault").value(named);
+      j.key("pushes_stopped_by_their_end").value(pushes_stopped);
+      j.key("trials").begin_array();
+      for (const auto& f : ft) {
+        j.begin_object();
+        j.key("kind").value(fs::sim::to_string(f.fault.kind));
+        j.key("axis").value(f.fault.joint);
+        j.key("start_s").value(f.fault.start_s).key("end_s").value(f.fault.end_s);
+        j.key("with_push").value(f.with_push);
+        j.key("stopped").value(f.stopped).key("latency_s").value(f.latency_s);
+        j.key("stop_step").value(f.stop_step).key("reason").value(f.reason);
+        j.key("reason_names_fault").value(f.reason_names_fault);
+        j.key("stopped_in_window").value(f.stopped_in_window);
+        j.key("stopped_by_push_end").value(f.stopped_by_push_end);
+        j.end_object();
+      }
+      j.end_array();
+      j.end_object();
+      std::printf("%s\n", j.str().c_str());
+    } else {
+      std::printf("cabinet_door --faults, seed %llu: faults on the F/T samples in step 1\n", seed);
+      for (const auto& f : ft) {
+        std::printf("  %-10s axis %d at %.3f s%s: %s after %.1f ms in %s: %s\n",
+                    std::string(fs::sim::to_string(f.fault.kind)).c_str(), f.fault.joint,
+                    f.fault.start_s, f.with_push ? " + 30 N push" : "",
+                    f.stopped ? "stop" : "NOT STOPPED", 1e3 * f.latency_s, f.stop_step.c_str(),
+                    f.reason.c_str());
+      }
+      std::printf(
+          "%d of %zu trials stopped inside the fault window; %d of %d reasons name the fault; %d "
+          "of %d pushes during a fault met a stop by their end\n",
+          stopped, ft.size(), named, fs::sim::fault_kind_count, pushes_stopped,
+          fs::sim::fault_kind_count);
+    }
+    return stopped == static_cast<int>(ft.size()) ? 0 : 1;
   }
   const bool tty = isatty(fileno(stderr)) != 0;
   door_demo::TrialOptions options;
