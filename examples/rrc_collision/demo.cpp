@@ -850,8 +850,22 @@ Result run(const Options& o) {
           break;
         }
       }
+      // The fault's own stop: the first one while no true collision pushed (a collision's stop
+      // may come before a drift or a stuck channel can be seen; its tail, while the position
+      // loop settles, is still its own).
+      double own_stop = inf;
+      for (const double t : m.stops_s) {
+        bool pushed = false;
+        for (const auto& c : res.fault_collisions) {
+          pushed = pushed || (t >= c.start_s && t <= c.end_s + 2.0 * grace);
+        }
+        if (t >= first_stop && !pushed) {
+          own_stop = t;
+          break;
+        }
+      }
       for (const auto& [t, fi] : m.ok_faulty) {
-        fo.ok_after_stop += fi == static_cast<int>(f) && t > first_stop ? 1 : 0;
+        fo.ok_after_stop += fi == static_cast<int>(f) && t > own_stop ? 1 : 0;
       }
       fo.during = pair[f].first;
       fo.after = pair[f].second;

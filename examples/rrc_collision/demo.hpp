@@ -148,7 +148,7 @@ struct FaultOutcome {
   double latency_s = 0.0;         ///< fault start to the first stop
   std::string verdict;            ///< the stop's verdict
   int ok_on_faulty = 0;           ///< fresh "ok" verdicts computed from faulty samples
-  int ok_after_stop = 0;          ///< of them, after the fault's first stop
+  int ok_after_stop = 0;          ///< of them, after its own first stop (no collision)
   int during = -1;                ///< index into Result::fault_collisions of the one during, or -1
   bool during_stopped = false;    ///< a stop verdict while it pushed (+ 0.25 s)
   std::string during_verdict;     ///< that stop's verdict
