@@ -41,12 +41,14 @@ TrialResult run_trial(const TrialOptions& options) {
   TrialResult r;
   r.seed = options.seed;
   sim::Random rng(options.seed);
-  r.cabinet = sim::random_cabinet(rng);
+  sim::DoorRigConfig rig_config;
+  // Null-space centring keeps the 7-DOF arm's redundancy away from its joint limits on the arc.
+  rig_config.centring_gain = options.centring_gain;
+  r.cabinet = sim::random_cabinet_in_reach(rng, rig_config, fs::units::from_deg(90.0));
   sim::Cabinet cabinet(r.cabinet);
   r.vision = sim::estimate_latch(cabinet, rng, options.vision_position, options.vision_angle);
   r.true_hinge = Eigen::Vector2d(cabinet.hinge().x(), cabinet.hinge().y());
 
-  sim::DoorRigConfig rig_config;
   rig_config.hand_mass = 1.2 * rng.uniform(0.95, 1.05);  // truth; the controller uses 1.2 kg
   auto rig_made = sim::DoorRig::make(rig_config, start_pose(r.vision), rng.fork());
   if (!rig_made) {

@@ -25,6 +25,7 @@ struct TrialOptions {
   double vision_angle = 0.0872664625997;  ///< vision error bound (5°) [rad]
   double max_time = 120.0;                ///< simulated time limit [s]
   bool log = false;                       ///< keep the per-cycle log (CSV, plots)
+  double centring_gain = 0.02;            ///< the rig IK's null-space centring, per step
 };
 
 /// One logged cycle.

@@ -15,9 +15,11 @@
 /// then the moment about the vertical); the hand's CoG is 60 mm along the sensor z axis.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numbers>
 #include <string>
 #include <utility>
@@ -83,6 +85,8 @@ struct DoorRigConfig {
   double spread = units::from_deg(60.0);  ///< BH8 spread: fingers 120° apart
   double inner = units::from_deg(40.0);   ///< BH8 inner flexure (outer = inner / 3)
   double tip_radius = 0.012;              ///< rounded fingertip radius [m]
+  double centring_gain = 0.0;             ///< the servo IK's null-space centring, per step
+  double limit_margin = 0.1;              ///< the servo IK's joint-limit repulsion zone [rad]
 };
 
 /// \brief The depth camera's latch estimate: the true point plus an error of at most
@@ -131,6 +135,60 @@ inline std::array<Vector3, 3> bh8_fingertips(double spread, double inner, double
   tips[2] = tip(F3{}, F3::JointVector(inner, inner / 3.0));
   return tips;
 }
+
+/// \brief Where the operator parks the mobile base for one door (the thesis' assumption "the task
+/// lies inside the arm's dexterous workspace"), as the latch point in Global; see
+/// `dexterous_latch`.
+struct Placement {
+  Vector3 latch = Vector3::Zero();  ///< latch point in Global for the door's height [m]
+  double margin = 0.0;     ///< smallest shoulder-to-wrist distance margin along the path [m]
+  double clearance = 0.0;  ///< the shoulder's horizontal distance from the door's swept sector [m]
+};
+
+/// \brief Reachability search for one door: the latch position (x, y at the door's latch height)
+/// whose task path keeps the LWA3's wrist centre deepest inside the shell the arm reaches.
+///
+/// The LWA3's shoulder, elbow and wrist axes intersect (robots/schunk_lwa3_dh.csv, all a = 0), so
+/// the wrist centre's distance from the shoulder is set by the elbow alone: between
+/// sqrt(l3^2 + l5^2 + 2 l3 l5 cos q4_max) (elbow at its limit) and l3 + l5 (straight), with
+/// l3 = |d3|, l5 = |d5| and q4_max the elbow limit; joints 1-3 and 5-7 then orient the arm and the
+/// hand. The path: fingertip 3 at the closed door `standoff` [m] in front of the latch and on the
+/// face, then on the door's arc from 0 to `open_angle` with the palm facing the door (as
+/// `DoorOpening` commands it), for the face direction the cabinet has. The wrist centre sits at a
+/// fixed point of the palm frame (it is on joint 7's axis), found from the chain.
+/// The search takes a 1 cm grid ahead of the shoulder (up to 1.2 m ahead, +-1.2 m across) and
+/// ranks the points by their smallest margin to either end of the shell, among the points
+/// where the door's swept sector (radius plus the free edge, 0 to `open_angle`) keeps `clear`
+/// from the shoulder's vertical line. Joint limits other than the elbow's are not part of the
+/// shell; instead the best candidates, in order, are run through `follows_door_path` (at most
+/// `max_tries`, skipping any within 15 cm of one that failed) and the first that the rig follows is
+/// returned (the best of the shell if none).
+/// \param[in] config     the rig's settings (palm offset, fingers)
+/// \param[in] cabinet    the door (radius, hinge side, face yaw, latch height, free edge)
+/// \param[in] open_angle the opening the path goes to [rad]
+/// \param[in] standoff   fingertip 3's distance from the face on the approach [m]
+/// \param[in] clear      distance kept between the shoulder and the door's swept sector [m]
+/// \param[in] max_tries  candidates checked with `follows_door_path`
+/// \return the best latch point with its margin and clearance
+inline Placement dexterous_latch(const DoorRigConfig& config,
+                                 const CabinetParams& cabinet,
+                                 double open_angle,
+                                 double standoff = 0.1,
+                                 double clear = 0.05,
+                                 int max_tries = 30);
+
+/// \brief True when the rig, started `standoff` [m] in front of the closed door's latch with the
+/// palm facing it, follows the approach to the face and the door's arc to `open_angle` within
+/// 5 mm (the `dexterous_latch` check; no contact forces, the path is commanded directly).
+/// \param[in] config     the rig's settings
+/// \param[in] cabinet    the door, placed
+/// \param[in] open_angle the opening the path goes to [rad]
+/// \param[in] standoff   fingertip 3's start distance from the face [m]
+/// \return true when every cycle was followed
+inline bool follows_door_path(const DoorRigConfig& config,
+                              const CabinetParams& cabinet,
+                              double open_angle,
+                              double standoff);
 
 /// \brief The simulated robot (see the file comment).
 class DoorRig {
@@ -191,6 +249,25 @@ class DoorRig {
       }
     }
     return make_error(Errc::not_converged, "door rig: the arm cannot reach the start pose");
+  }
+
+  /// \brief The chain a rig with `config` uses (mount: `SchunkLwa3Forward`; tool: the palm).
+  /// \param[in] config the settings
+  /// \return the chain
+  [[nodiscard]] static DoorArm chain_for(const DoorRigConfig& config) { return make_chain(config); }
+
+  /// \brief Fingertip centres in the palm (end-effector) frame for `config` [m].
+  /// \param[in] config the settings
+  /// \return the three centres (index 2: the fixed finger)
+  [[nodiscard]] static std::array<Vector3, 3> fingertips_for(const DoorRigConfig& config) {
+    // The BH8 palm frame W has the fixed finger along +y; the end-effector frame has it along +x.
+    const Matrix3 R_ee_w =
+        Eigen::AngleAxisd(-std::numbers::pi / 2.0, Vector3::UnitZ()).toRotationMatrix();
+    auto tips = bh8_fingertips(config.spread, config.inner, config.tip_radius);
+    for (auto& t : tips) {
+      t = R_ee_w * t;
+    }
+    return tips;
   }
 
   /// \brief The chain (mount: the thesis' cabinet-demo base; tool: the palm).
@@ -283,13 +360,7 @@ class DoorRig {
     chain_ = make_chain(c);
     wrist_ = *Wrist::make(DoorArm::flange, Isometry3::Identity(), ati_gamma_si_130_10,
                           ToolLoad{c.hand_mass, c.hand_cog});
-    // The BH8 palm frame W has the fixed finger along +y; the end-effector frame has it along +x.
-    const Matrix3 R_ee_w =
-        Eigen::AngleAxisd(-std::numbers::pi / 2.0, Vector3::UnitZ()).toRotationMatrix();
-    tips_ = bh8_fingertips(c.spread, c.inner, c.tip_radius);
-    for (auto& t : tips_) {
-      t = R_ee_w * t;
-    }
+    tips_ = fingertips_for(c);
     for (int i = 0; i < 6; ++i) {
       const double b = i < 3 ? c.bias_force : c.bias_moment;
       bias_(i) = rng_.uniform(-b, b);
@@ -309,7 +380,8 @@ class DoorRig {
   static DifferentialIk<DoorArm> make_ik(const DoorRigConfig& c) {
     IkOptions o;
     o.cycle_period = c.cycle_period;
-    o.centring_gain = 0.0;
+    o.centring_gain = c.centring_gain;
+    o.limit_margin = c.limit_margin;
     return *DifferentialIk<DoorArm>::make(o);
   }
 
@@ -327,5 +399,175 @@ class DoorRig {
   std::uint32_t sequence_ = 0;
   bool ik_failed_ = false;
 };
+
+inline bool follows_door_path(const DoorRigConfig& config,
+                              const CabinetParams& cabinet,
+                              double open_angle,
+                              double standoff) {
+  const Cabinet door(cabinet);
+  const Vector3 into = door.into_face();
+  const Vector3 t0 = door.hinge_to_latch();
+  const Vector3 n0 = -into;
+  const Vector3 tip3 = DoorRig::fingertips_for(config)[2];
+  const auto pose = [&](double th, double back) {
+    const Vector3 t = std::cos(th) * t0 + std::sin(th) * n0;
+    const Vector3 n = std::cos(th) * n0 - std::sin(th) * t0;
+    Isometry3 T = Isometry3::Identity();
+    T.linear().col(2) = -n;
+    T.linear().col(0) = Vector3::UnitZ();
+    T.linear().col(1) = T.linear().col(2).cross(Vector3::UnitZ());
+    Vector3 tip = door.hinge() + cabinet.radius * t + (config.tip_radius + back) * n;
+    tip.z() = cabinet.latch.z();
+    T.translation() = tip - T.linear() * tip3;
+    return T;
+  };
+  auto rig = DoorRig::make(config, pose(0.0, standoff), 0);
+  if (!rig) {
+    return false;
+  }
+  const double dt = config.cycle_period;
+  const double speed = 0.1;  // [m/s], faster than the task: the joints' path is what matters
+  int n = static_cast<int>(std::ceil(standoff / (speed * dt)));
+  for (int k = 1; k <= n + 20; ++k) {
+    const double back = standoff * std::max(0.0, 1.0 - static_cast<double>(k) / n);
+    rig->follow(pose(0.0, back));
+  }
+  n = static_cast<int>(std::ceil(open_angle * cabinet.radius / (speed * dt)));
+  for (int k = 0; k <= n + 20; ++k) {
+    const Isometry3 T = pose(open_angle * std::min(1.0, static_cast<double>(k) / n), 0.0);
+    rig->follow(T);
+    if (rig->ik_failed() || (rig->T_world_ee().translation() - T.translation()).norm() > 0.005) {
+      return false;
+    }
+  }
+  return true;
+}
+
+inline Placement dexterous_latch(const DoorRigConfig& config,
+                                 const CabinetParams& cabinet,
+                                 double open_angle,
+                                 double standoff,
+                                 double clear,
+                                 int max_tries) {
+  using Robot = SchunkLwa3Forward;
+  const double l3 = std::abs(Robot::links[2].d);
+  const double l5 = std::abs(Robot::links[4].d);
+  const double q4 = Robot::limits[3].upper;
+  const double d_min = std::sqrt(l3 * l3 + l5 * l5 + 2.0 * l3 * l5 * std::cos(q4));
+  const double d_max = l3 + l5;
+  DoorArm chain = DoorRig::chain_for(config);
+  ChainState<DoorArm> s(chain);
+  (void)s.update(DoorArm::JointVector::Zero());
+  const Isometry3& T_tool = s.T_base_body(DoorArm::tool);
+  const Vector3 wrist_tool = T_tool.inverse() * s.T_base_body(6).translation();
+  const Vector3 shoulder = chain.T_world_base.translation();
+  const Vector3 tip3 = DoorRig::fingertips_for(config)[2];
+  const double R_door = cabinet.radius + cabinet.edge_margin;
+  const Vector3 into0(std::cos(cabinet.face_yaw), std::sin(cabinet.face_yaw), 0.0);
+  const Vector3 n0 = -into0;
+  const Vector3 across = into0.cross(Vector3::UnitZ());
+  const Vector3 t0 = cabinet.hinge_left ? across : Vector3(-across);
+  // Wrist centres along the path relative to the latch point (they do not depend on it).
+  std::vector<Vector3> rel;
+  const auto palm_at = [&](const Vector3& tip, const Vector3& into) {
+    Isometry3 T = Isometry3::Identity();
+    T.linear().col(2) = into;
+    T.linear().col(0) = Vector3::UnitZ();
+    T.linear().col(1) = into.cross(Vector3::UnitZ());
+    T.translation() = tip - T.linear() * tip3;
+    return Vector3(T * wrist_tool);
+  };
+  rel.push_back(palm_at(-(standoff + config.tip_radius) * into0, into0));
+  const int n_arc = 46;
+  for (int k = 0; k < n_arc; ++k) {
+    const double th = open_angle * k / (n_arc - 1);
+    const Vector3 t = std::cos(th) * t0 + std::sin(th) * n0;
+    const Vector3 n = std::cos(th) * n0 - std::sin(th) * t0;
+    const Vector3 tip = -cabinet.radius * t0 + cabinet.radius * t + config.tip_radius * n;
+    rel.push_back(palm_at(tip, -n));
+  }
+  std::vector<Placement> candidates;
+  for (int i = 0; i <= 120; ++i) {
+    for (int j = -120; j <= 120; ++j) {
+      const Vector3 L(shoulder.x() + 0.01 * i, shoulder.y() + 0.01 * j, cabinet.latch.z());
+      // The shoulder's horizontal distance from the swept sector about the hinge.
+      Vector3 d = shoulder - (L - cabinet.radius * t0);
+      d.z() = 0.0;
+      const double u = d.dot(t0);
+      const double v = d.dot(n0);
+      const double phi = std::atan2(v, u);
+      const double rho = std::hypot(u, v);
+      double gap = 0.0;
+      if (phi >= 0.0 && phi <= open_angle) {
+        gap = rho - R_door;
+      } else {
+        gap = std::numeric_limits<double>::infinity();
+        for (const double a : {0.0, open_angle}) {
+          const double eu = std::cos(a);
+          const double ev = std::sin(a);
+          const double along = std::clamp(u * eu + v * ev, 0.0, R_door);
+          gap = std::min(gap, std::hypot(u - along * eu, v - along * ev));
+        }
+      }
+      if (gap < clear) {
+        continue;
+      }
+      double m = std::numeric_limits<double>::infinity();
+      for (const Vector3& w : rel) {
+        const double dist = (L + w - shoulder).norm();
+        m = std::min({m, dist - d_min, d_max - dist});
+      }
+      if (m > 0.0) {
+        candidates.push_back({L, m, gap});
+      }
+    }
+  }
+  std::sort(candidates.begin(), candidates.end(),
+            [](const Placement& a, const Placement& b) { return a.margin > b.margin; });
+  // The shell leaves the other joints' limits out: follow the path with the rig's IK from the
+  // best candidate on, skipping those near a candidate that failed.
+  std::vector<Vector3> failed;
+  Placement fallback = candidates.empty() ? Placement{} : candidates.front();
+  int tried = 0;
+  for (const Placement& p : candidates) {
+    if (tried >= max_tries) {
+      break;
+    }
+    bool near_failed = false;
+    for (const Vector3& f : failed) {
+      near_failed = near_failed || (f - p.latch).norm() < 0.15;
+    }
+    if (near_failed) {
+      continue;
+    }
+    ++tried;
+    CabinetParams c = cabinet;
+    c.latch = p.latch;
+    if (follows_door_path(config, c, open_angle, standoff)) {
+      return p;
+    }
+    failed.push_back(p.latch);
+  }
+  return fallback;
+}
+
+/// \brief A random cabinet (`random_cabinet`) placed where the operator parks the base for it:
+/// the latch at `dexterous_latch` for this door plus a parking error, uniform in
+/// +-`parking_error` [m] along x and y.
+/// \param[in,out] rng           the stream (the cabinet, then the parking error)
+/// \param[in]     config        the rig's settings
+/// \param[in]     open_angle    the opening the task goes to [rad]
+/// \param[in]     parking_error bound of the parking error per axis [m]
+/// \return the cabinet
+inline CabinetParams random_cabinet_in_reach(Random& rng,
+                                             const DoorRigConfig& config,
+                                             double open_angle,
+                                             double parking_error = 0.02) {
+  CabinetParams c = random_cabinet(rng);
+  const Placement p = dexterous_latch(config, c, open_angle);
+  c.latch.x() = p.latch.x() + rng.uniform(-parking_error, parking_error);
+  c.latch.y() = p.latch.y() + rng.uniform(-parking_error, parking_error);
+  return c;
+}
 
 }  // namespace forcesense::sim
