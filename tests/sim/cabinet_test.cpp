@@ -193,3 +193,34 @@ TEST_CASE("the rig's mounting puts gravity along -z and the arm follows a comman
   const fs::Vector6 weight = rig->wrist().internal(s, fs::Payload{});
   CHECK_THAT(weight.head<3>().norm(), WithinRel(1.2 * fs::units::standard_gravity, 1e-9));
 }
+
+TEST_CASE("the placement search puts doors the fixed placement cannot open where the arm follows",
+          "[sim][rig][placement]") {
+  sim::DoorRigConfig config;
+  config.centring_gain = 0.02;  // as the demo's rig
+  const double open = fs::units::from_deg(90.0);
+  int followed = 0;
+  for (const double radius : {0.3, 0.6}) {
+    for (const bool left : {true, false}) {
+      sim::CabinetParams c;
+      c.radius = radius;
+      c.hinge_left = left;
+      INFO("radius " << radius << ", hinge " << (left ? "left" : "right"));
+      // The former fixed placement (latch 1 m ahead, 0.43 m left): the wide door leaves the reach.
+      if (radius == 0.6) {
+        c.latch = fs::Vector3(1.0, 0.43, 0.68);
+        CHECK_FALSE(sim::follows_door_path(config, c, open, 0.1));
+      }
+      c.latch.z() = 0.68;
+      const sim::Placement p = sim::dexterous_latch(config, c, open);
+      CHECK(p.margin > 0.0);
+      CHECK(p.clearance >= 0.05);
+      CHECK_THAT(p.latch.z(), WithinAbs(0.68, 1e-12));
+      c.latch = p.latch;
+      followed += sim::follows_door_path(config, c, open, 0.1) ? 1 : 0;
+    }
+  }
+  // Three of the four: the wide left-hinged door at this height finds no candidate the rig
+  // follows within the 30 tried (the search then returns the shell's best), as some demo trials.
+  CHECK(followed >= 3);
+}
