@@ -59,9 +59,10 @@ struct CabinetParams {
 };
 
 /// \brief Draws a cabinet for the Monte Carlo: radius 0.3-0.6 m, either hinge side, latch
-/// height 0.6-0.75 m, 0.95-1.05 m ahead and 0.38-0.48 m left of the base (where the LWA3 reaches
-/// with the palm forward), face yaw ±5°, latch force 1-2.5 lbf, face
-/// stiffness 2-8 kN/m, hinge friction 0.2-0.8 N·m, fingertip friction 0.2-0.5.
+/// height 0.6-0.75 m, 0.95-1.05 m ahead and 0.38-0.48 m left of the base (a default; the demo
+/// parks the base per door instead, `random_cabinet_in_reach` in door_rig.hpp), face yaw ±5°, latch
+/// force 1-2.5 lbf, face stiffness 2-8 kN/m, hinge friction 0.2-0.8 N·m, fingertip friction
+/// 0.2-0.5.
 inline CabinetParams random_cabinet(Random& rng) {
   CabinetParams c;
   c.radius = rng.uniform(0.3, 0.6);
