@@ -26,6 +26,7 @@ struct TrialOptions {
   double vision_angle = 0.0872664625997;  ///< vision error bound (5°) [rad]
   double max_time = 120.0;                ///< simulated time limit [s]
   bool log = false;                       ///< keep the per-cycle log (CSV, plots)
+  double centring_gain = 0.02;            ///< the rig IK's null-space centring, per step
   std::vector<forcesense::sim::Fault> faults;  ///< injected on the F/T samples (wrench_faults.hpp)
   std::vector<forcesense::sim::Push> pushes;   ///< true contact pushes on the hand
 };
