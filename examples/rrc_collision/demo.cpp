@@ -612,6 +612,12 @@ MonitorRun monitor(const std::vector<sim::RawSample>& stream,
   constexpr double period = 0.02;
   constexpr double max_age = 0.5 * period;
   double last_arrival = stream.empty() ? 0.0 : stream.front().stamp + stream.front().delay;
+  // After a collision the arm is held: the detector stays latched (every data point a stop)
+  // until `acknowledge()` finds a data point's residual back inside 70 % of its band (the
+  // detector's `rearm_fraction`), as an operator re-arms once the arm is free. Re-arming at once
+  // would read a drifting channel that model error pulls back under the band as ok a moment
+  // after it stopped the arm, and `reset()` would take a push still going on for a new payload.
+  bool held = false;
   for (const auto& x : stream) {
     const double arrival = x.stamp + x.delay;
     for (double tick = last_arrival + period; tick < arrival - 0.5 * period; tick += period) {
@@ -619,6 +625,7 @@ MonitorRun monitor(const std::vector<sim::RawSample>& stream,
         out.stops_s.push_back(tick);
         out.stop_verdicts.push_back(static_cast<int>(fs::Verdict::sensor_fault));
         detector->reset();  // no data: the next verdict needs a whole new block
+        held = false;
         block_faults.clear();
         block_collisions.clear();
       }
@@ -694,9 +701,14 @@ MonitorRun monitor(const std::vector<sim::RawSample>& stream,
       row.verdict = static_cast<int>(d.verdict);
       out.log.push_back(row);
     }
-    if (d.verdict == fs::Verdict::collision) {
-      out.alarms_s.push_back(d.latest);
-      detector->reset();  // re-arm: the run goes on to count every detection
+    if (d.fresh && d.verdict == fs::Verdict::collision) {
+      out.collisions_s.push_back(d.latest);
+      if (!held) {
+        out.alarms_s.push_back(d.latest);
+        held = true;
+      } else if (detector->acknowledge()) {
+        held = false;  // re-armed: the run goes on to count every detection
+      }
     }
   }
   return out;
@@ -882,11 +894,15 @@ Result run(const Options& o) {
       for (const auto& [t, c] : m.ok_collision_faulty) {
         fo.during_ok_on_faulty += c == fo.during ? 1 : 0;
       }
+      // After: a collision verdict while it pushes, a new alarm or the hold of an earlier one
+      // (the arm still stopped when it began).
       const auto& ca = res.fault_collisions[static_cast<std::size_t>(fo.after)];
-      for (const double t : m.alarms_s) {
-        if (t >= ca.start_s && t <= ca.end_s + grace) {
+      const auto in_after = [&](double t) { return t >= ca.start_s && t <= ca.end_s + grace; };
+      for (const double t : m.collisions_s) {
+        if (in_after(t)) {
           fo.after_detected = true;
-          fo.after_latency_s = t - ca.start_s;
+          fo.after_held = std::none_of(m.alarms_s.begin(), m.alarms_s.end(), in_after);
+          fo.after_latency_s = std::max(0.0, t - ca.start_s);
           break;
         }
       }

@@ -156,6 +156,7 @@ struct FaultOutcome {
   int during_ok_on_faulty = 0;    ///< fresh "ok" verdicts on faulty samples while it pushed
   int after = -1;                 ///< index of the one after the window, or -1
   bool after_detected = false;    ///< a collision verdict while it pushed (+ 0.25 s)
+  bool after_held = false;        ///< that verdict held the arm from an earlier stop (no new alarm)
   double after_latency_s = 0.0;   ///< its onset to that verdict
 
   /// Collisions of this fault with neither a stop (during) nor a detection (after).
@@ -217,10 +218,11 @@ Result run(const Options& options);
 /// The collision detector loop over a sample stream (guards, calibration, isolation, bands).
 /// `dynamic` subtracts the library's rigid-body model (point masses, commanded qd, qdd) as well.
 struct MonitorRun {
-  std::vector<double> alarms_s;    ///< collision latches (the detector is re-armed)
-  std::vector<double> stops_s;     ///< every stop verdict (collision or sensor fault)
-  std::vector<int> stop_verdicts;  ///< their verdicts
-  std::vector<int> ok_on_faulty;   ///< per fault index: fresh ok verdicts on faulty data
+  std::vector<double> alarms_s;      ///< collision latches (each holds the arm until re-armed)
+  std::vector<double> collisions_s;  ///< every fresh collision verdict: latches and holds
+  std::vector<double> stops_s;       ///< every stop verdict (collision or sensor fault)
+  std::vector<int> stop_verdicts;    ///< their verdicts
+  std::vector<int> ok_on_faulty;     ///< per fault index: fresh ok verdicts on faulty data
   std::vector<std::pair<double, int>> ok_faulty;            ///< each of them: (time, fault index)
   std::vector<std::pair<double, int>> ok_collision_faulty;  ///< (time, collision index): fresh
                                                             ///< ok on faulty colliding samples

@@ -250,7 +250,7 @@ std::string text_report(const Result& r) {
     if (f.after >= 0) {
       const auto& c = r.fault_collisions[static_cast<std::size_t>(f.after)];
       add(s, "; after (link %d, %.0f N at %.2f s): %s", c.body, c.force.norm(), c.start_s,
-          f.after_detected ? "detected" : "LOST");
+          f.after_detected ? (f.after_held ? "held (still stopped)" : "detected") : "LOST");
       if (f.after_detected) {
         add(s, " (after %.2f s)", f.after_latency_s);
       }
@@ -481,6 +481,9 @@ std::string json_report(const Result& r) {
       w.key("collision_during_ok_from_faulty_samples").value(f.during_ok_on_faulty);
     }
     collision("collision_after", f.after, f.after_detected, "detected", f.after_latency_s);
+    if (f.after >= 0) {
+      w.key("collision_after_held").value(f.after_held);
+    }
     w.key("collisions_lost").value(f.lost());
     w.end_object();
   }

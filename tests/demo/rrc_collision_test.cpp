@@ -191,6 +191,29 @@ TEST_CASE("no ok verdict is computed from faulty samples once a fault is detecta
   }
 }
 
+// Seeds of the small scenario where re-arming the detector at once, right after a collision
+// verdict, gave an ok on a drifting channel after that drift had stopped the arm (model error
+// pulled the residual back under the band for one data point).
+TEST_CASE("a fault that stopped the arm reads ok on none of its samples, whatever the seed",
+          "[demo][faults]") {
+#if defined(FORCESENSE_SANITIZED)
+  const std::uint64_t seeds[] = {32};
+#else
+  const std::uint64_t seeds[] = {32, 36, 37};
+#endif
+  for (const std::uint64_t seed : seeds) {
+    const auto r = rrc_demo::run(small(seed));
+    REQUIRE(r.faults.size() >= 7);
+    for (const auto& f : r.faults) {
+      INFO("seed " << seed << ": " << forcesense::sim::to_string(f.fault.kind) << " at "
+                   << f.fault.start_s << " s, " << f.ok_after_stop << " ok after its stop");
+      CHECK(f.stopped);
+      CHECK(f.ok_after_stop == 0);
+      CHECK(f.lost() == 0);
+    }
+  }
+}
+
 TEST_CASE("the largest undetected force at the flange is finite along x, y and z",
           "[demo][detectability]") {
   const auto& r = result();

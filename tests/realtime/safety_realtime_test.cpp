@@ -1,8 +1,8 @@
 // Real-time rules for the safety layer: the threshold monitor (update, select, acknowledge), the
-// collision detector (both update overloads, averaging, debounce, payload mismatch, reset) and
-// the sensitivity functions (along a direction, worst case, the limit check) allocate nothing
-// per cycle (counted global allocator and Eigen's malloc guard), the fail-safe
-// paths included.
+// collision detector (both update overloads, averaging, debounce, payload mismatch, acknowledge,
+// reset) and the sensitivity functions (along a direction, worst case, the limit check) allocate
+// nothing per cycle (counted global allocator and Eigen's malloc guard), the fail-safe paths
+// included.
 #include <cmath>
 #include <cstdint>
 
@@ -98,6 +98,9 @@ TEST_CASE("the safety layer allocates nothing per cycle", "[realtime][safety]") 
     if (k % 400 == 399) {
       jdet->reset();
       wdet->reset();
+    } else if (k % 50 == 49) {
+      sink += jdet->acknowledge() ? 1.0 : 0.0;
+      sink += wdet->acknowledge() ? 1.0 : 0.0;
     }
     for (const fs::Verdict v : {md.verdict, wd.verdict, jd.verdict}) {
       faults += v == fs::Verdict::sensor_fault ? 1U : 0U;

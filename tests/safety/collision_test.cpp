@@ -73,6 +73,11 @@ TEST_CASE("the collision configuration is checked when it is built", "[safety][c
   bad = c;
   bad.mismatch_alignment = std::nan("");
   CHECK_FALSE(Detector::make(bad).has_value());
+  for (const double f : {0.0, -0.5, 1.5, std::nan("")}) {
+    bad = c;
+    bad.rearm_fraction = f;
+    CHECK(Detector::make(bad).code() == fs::Errc::invalid_argument);
+  }
 }
 
 TEST_CASE("the band grows with the commanded speed and acceleration, hand-computed cases",
@@ -151,6 +156,82 @@ TEST_CASE(
   d.reset();
   CHECK_FALSE(d.latched());
   CHECK(d.update(joints, state, residual(lo), 10.0, none, z, z).ok());
+}
+
+TEST_CASE(
+    "acknowledge re-arms only once the residual is back within rearm_fraction of the band, "
+    "keeping the payload state",
+    "[safety][collision]") {
+  const Joints joints = ft::k1207i_joints();
+  ft::K1207iState state;
+  REQUIRE(state.update(JV::Zero()));
+  fs::CollisionConfig<JV> c;
+  c.threshold = JV::Constant(1.0);
+  c.threshold(6) = inf;
+  c.rearm_fraction = 0.7;
+  auto d = *Detector::make(c);
+  const JV z = JV::Zero();
+  const fs::Payload none{};
+  const auto at = [](int joint, double v) {
+    JV r = JV::Zero();
+    r(joint) = v;
+    return r;
+  };
+  CHECK(d.acknowledge());  // nothing latched: nothing to do
+  CHECK(d.update(joints, state, residual(at(1, 0.2)), 0.0, none, z, z).ok());
+  CHECK(d.update(joints, state, residual(at(1, 1.5)), 0.1, none, z, z).verdict ==
+        fs::Verdict::collision);
+  CHECK_FALSE(d.acknowledge());  // 1.5 of the band
+  CHECK(d.update(joints, state, residual(at(1, 0.9)), 0.2, none, z, z).verdict ==
+        fs::Verdict::collision);
+  CHECK_FALSE(d.acknowledge());  // under the band but not within 0.7 of it
+  CHECK(d.latched());
+  CHECK(d.update(joints, state, residual(at(3, 0.75)), 0.3, none, z, z).verdict ==
+        fs::Verdict::collision);
+  CHECK_FALSE(d.acknowledge());  // every component counts
+  // A fault after a quiet data point: no good data, no re-arm.
+  CHECK(d.update(joints, state, residual(at(1, 0.1)), 0.4, none, z, z).verdict ==
+        fs::Verdict::collision);
+  JV bad = JV::Zero();
+  bad(2) = std::nan("");
+  CHECK(d.update(joints, state, residual(bad), 0.5, none, z, z).verdict ==
+        fs::Verdict::sensor_fault);
+  CHECK_FALSE(d.acknowledge());
+  CHECK(d.latched());
+  CHECK(d.update(joints, state, residual(at(1, 0.69)), 0.6, none, z, z).verdict ==
+        fs::Verdict::collision);
+  CHECK(d.acknowledge());
+  CHECK_FALSE(d.latched());
+  CHECK(d.latched_fired().none());
+  CHECK(d.update(joints, state, residual(at(1, 0.69)), 0.7, none, z, z).ok());
+  CHECK(d.update(joints, state, residual(at(1, 1.2)), 0.8, none, z, z).verdict ==
+        fs::Verdict::collision);
+
+  // After a reset the first data point is checked for a payload mismatch; after acknowledge it
+  // is not: a push still going on reads as a collision, not as a tool the model does not know.
+  const fs::Payload tool{1.0, fs::Vector3(0.0, 0.0, 0.1)};
+  ft::K1207iState bent;
+  REQUIRE(bent.update(pose_deg(0, 60, 0, -60, 0, 30, 0)));
+  const JV shape = joints.contact_map(bent, ft::K1207iState::body_count - 1, tool.cog_tool) *
+                   bent.chain().gravity_base();
+  REQUIRE(shape.head<6>().cwiseAbs().maxCoeff() > 0.0);
+  const JV push = 1.3 * shape / shape.head<6>().cwiseAbs().maxCoeff();  // 1.3 of the band
+  for (const bool acknowledged : {false, true}) {
+    auto e = *Detector::make(c);
+    CHECK(e.update(joints, bent, residual(z), 0.0, tool, z, z).ok());
+    CHECK(e.update(joints, bent, residual(at(1, 1.5)), 0.1, tool, z, z).verdict ==
+          fs::Verdict::collision);
+    CHECK(e.update(joints, bent, residual(z), 0.2, tool, z, z).verdict == fs::Verdict::collision);
+    if (acknowledged) {
+      REQUIRE(e.acknowledge());
+    } else {
+      e.reset();
+    }
+    const auto next = e.update(joints, bent, residual(push), 0.3, tool, z, z);
+    INFO((acknowledged ? "acknowledged" : "reset"));
+    CHECK(next.verdict == (acknowledged ? fs::Verdict::collision : fs::Verdict::contact));
+    CHECK(next.payload_mismatch == !acknowledged);
+  }
 }
 
 TEST_CASE(

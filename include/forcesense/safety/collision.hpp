@@ -8,7 +8,8 @@
 /// acceleration_gain_i * max_j |qdd_j|` (the largest commanded |q̇|, |q̈| over the averaged
 /// samples; the thesis saw its largest model errors while the arm accelerated). A data point
 /// with any component fired counts; `debounce_m` of the last `debounce_n` counting data points
-/// latch a collision, which only `reset()` clears.
+/// latch a collision, which `reset()` clears, or `acknowledge()` once the residual is back within
+/// `rearm_fraction` of the band.
 ///
 /// Time stamps: a verdict's `stamp` is the mean time of the samples averaged into it, `latest`
 /// the time of the newest one, so `latest - stamp` is the averaging's latency. A push that
@@ -33,6 +34,8 @@
 ///   (void)state.update(q);
 ///   const auto d = detector->update(joints, state, sample, payload, bias, qd_cmd, qdd_cmd);
 ///   if (d.stop()) { stop_arm(); }          // collision (latched) or sensor_fault
+///   if (d.fresh && detector->latched()) { (void)detector->acknowledge(); }  // when the arm is
+///   free
 /// \endcode
 /// Source: thesis sections 5.3 and 6.3.3.2, Figure 5-4, Table 6-4
 /// (shared/data/thesis/rrc_collision_demo.md).
@@ -74,12 +77,15 @@ struct CollisionConfig {
   int debounce_n = 1;                ///< out of the last n data points, in [1, 64]
   double mismatch_fraction = 0.5;    ///< share of the band a payload mismatch must reach, (0, 1]
   double mismatch_alignment = 0.95;  ///< least squared cosine to an extra tool mass, (0, 1)
+  /// Share of the band every component of the last data point must be back within for
+  /// `acknowledge()` to re-arm, (0, 1].
+  double rearm_fraction = 0.7;
 };
 
 /// \brief Band-test collision detector over the isolated measurement of sensor policy `S`.
 ///
 /// Invariants: the configuration passed `make()`; the block holds fewer than `average` samples;
-/// the latch is cleared only by `reset()`.
+/// the latch is cleared only by `reset()` or a successful `acknowledge()`.
 /// \tparam S     the sensor policy (`ForceSensor`)
 /// \tparam State the chain state type it reads (default `S::State`)
 template <class S, class State = typename S::State>
@@ -132,6 +138,10 @@ class CollisionDetector {
                         "collision detector: mismatch_fraction must be in (0, 1] and "
                         "mismatch_alignment in (0, 1)");
     }
+    if (!(config.rearm_fraction > 0.0) || !(config.rearm_fraction <= 1.0)) {
+      return make_error(Errc::invalid_argument,
+                        "collision detector: rearm_fraction must be in (0, 1]");
+    }
     return CollisionDetector(config);
   }
 
@@ -147,6 +157,24 @@ class CollisionDetector {
     mismatch_ = nan();
     last_ = Result{};
     last_.health.set(HealthFlag::warming_up);
+    last_ratio_ = nan();
+  }
+
+  /// \brief Re-arms after a collision: clears the latch and the debounce history when the last
+  /// data point was good (no fault since) and every component of its residual is within
+  /// `rearm_fraction` of its band. Unlike `reset()` it keeps the block, the payload model and
+  /// the payload-mismatch state: re-arming is not a new payload, so a push still going on is not
+  /// taken for one. Until the next data point the repeated verdict stays `collision`.
+  /// \return true when no collision is latched afterwards; false while it stays latched (the
+  ///         residual is still near or over the band, or the last reading was a fault)
+  /// \note Real-time: noexcept, no allocation.
+  [[nodiscard]] bool acknowledge() noexcept {
+    if (latched_ && last_ratio_ < config_.rearm_fraction) {
+      latched_ = false;
+      latched_fired_.reset();
+      history_ = 0;
+    }
+    return !latched_;
   }
 
   /// \brief True while a collision is latched.
@@ -225,6 +253,7 @@ class CollisionDetector {
       fault.health.set(HealthFlag::invalid_input);
       restart_block();
       last_ = fault;
+      last_ratio_ = nan();
       return fault;
     }
     if (payload.mass != payload_.mass || payload.cog_tool != payload_.cog_tool) {
@@ -269,6 +298,7 @@ class CollisionDetector {
       d.verdict = Verdict::sensor_fault;
       d.health.set(HealthFlag::invalid_state);
       last_ = d;
+      last_ratio_ = nan();
       return d;
     }
     // Finite but huge inputs can overflow the block's sums or a band: never band-test an Inf
@@ -282,6 +312,7 @@ class CollisionDetector {
       d.ratio = nan();
       d.health.set(HealthFlag::not_finite);
       last_ = d;
+      last_ratio_ = nan();
       return d;
     }
     if (onset_) {
@@ -324,6 +355,7 @@ class CollisionDetector {
     d.verdict =
         latched_ ? Verdict::collision : (d.payload_mismatch ? Verdict::contact : Verdict::ok);
     last_ = d;
+    last_ratio_ = d.ratio;
     return d;
   }
 
@@ -362,6 +394,7 @@ class CollisionDetector {
   std::bitset<static_cast<std::size_t>(size)> latched_fired_{};
   bool onset_ = true;
   double mismatch_ = nan();
+  double last_ratio_ = nan();  ///< the last good data point's largest |residual| / band
   Payload payload_{};
   Result last_{};
 };
