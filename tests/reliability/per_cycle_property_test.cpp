@@ -200,6 +200,14 @@ TEST_CASE(
     PROPERTY(!r.fresh || !detector->latched() || r.verdict == fs::Verdict::collision ||
              r.verdict == fs::Verdict::sensor_fault);
     PROPERTY(!(r.ok() && r.fresh) || (std::isfinite(r.ratio) && std::isfinite(r.stamp)));
+    if (in.bits() % 8 == 0) {
+      // acknowledge() re-arms only after a good data point within rearm_fraction of the band.
+      const bool was = detector->latched();
+      const bool ack = detector->acknowledge();
+      PROPERTY(ack == !detector->latched());
+      PROPERTY(!was || !ack || r.verdict != fs::Verdict::sensor_fault);
+      PROPERTY(!was || !ack || !r.fresh || r.ratio < config.rearm_fraction);
+    }
   }
   report(v, cases);
 }
