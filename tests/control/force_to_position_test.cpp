@@ -149,6 +149,25 @@ TEST_CASE("the stiffness estimate is robust to noise and outliers and ignores a 
   CHECK(std::isnan(none.stiffness()));
 }
 
+TEST_CASE("pairs whose slope overflows do not count: a valid stiffness is finite",
+          "[control][stiffness]") {
+  // Eight samples at +1.5e308 N, then eight at -1.5e308 N: the 64 pairs across the step have a
+  // force difference that overflows (slope +Inf), the 56 within a half have slope 0. Before the
+  // fix the median was +Inf and the estimate read as valid.
+  fs::StiffnessEstimator<16> est(1e-6, 6);
+  for (int i = 0; i < 16; ++i) {
+    est.add(1e-3 * static_cast<double>(i), (i < 8 ? 1.5 : -1.5) * 1e308);
+  }
+  CHECK_FALSE(est.valid());
+  CHECK(std::isnan(est.stiffness()));
+  // Ordinary samples push them out of the window and the estimate comes back: k = 2000 N/m.
+  for (int i = 16; i < 32; ++i) {
+    est.add(1e-3 * static_cast<double>(i), -2000.0 * 1e-3 * static_cast<double>(i));
+  }
+  REQUIRE(est.valid());
+  CHECK_THAT(est.stiffness(), WithinRel(2000.0, 1e-9));
+}
+
 TEST_CASE(
     "force settles to the set-point within 2 % with no overshoot when the gain respects "
     "the bound",

@@ -1,7 +1,8 @@
 // Property tests of the per-cycle APIs over a million random cases each (fewer in debug and
 // sanitizer builds: see reliability_cases()): ordinary, extreme (finite but huge or tiny) and
-// non-finite inputs, for isolate(), ThresholdMonitor, CollisionDetector, MomentumObserver,
-// HybridForceController and the filters. Each checks the fail-safe rule (never ok on a
+// non-finite inputs, for isolate(), ThresholdMonitor, CollisionDetector, MomentumObserver, the
+// control laws (HybridForceController, WrenchNulling, Admittance, StiffnessEstimator) and the
+// filters. Each checks the fail-safe rule (never ok on a
 // non-finite or not-ok input, outputs NaN or zero as documented when not ok, finite figures when
 // ok) and the invariants the API documents (latching, hysteresis, reset).
 #include <cmath>
@@ -9,7 +10,9 @@
 #include <optional>
 
 #include <forcesense/chain/chain.hpp>
+#include <forcesense/control/admittance.hpp>
 #include <forcesense/control/force_to_position.hpp>
+#include <forcesense/control/stiffness.hpp>
 #include <forcesense/isolation/external.hpp>
 #include <forcesense/robots/franka_panda.hpp>
 #include <forcesense/safety/collision.hpp>
@@ -290,6 +293,123 @@ TEST_CASE(
     PROPERTY(c.verdict == guard.verdict);
     PROPERTY(!c.ok() || (c.increment.allFinite() && std::abs(c.increment(0)) <= 1e-3 &&
                          std::abs(c.increment(2)) <= 1e-3 && std::abs(c.increment(5)) <= 1e-2));
+  }
+  report(v, cases);
+}
+
+namespace {
+
+fs::TaskMeasurement random_measurement(ft::RandomInputs& in, ft::Draw d) {
+  fs::TaskMeasurement m;
+  m.wrench = fs::Wrench{in.vector<fs::Vector3>(d, 50.0), in.vector<fs::Vector3>(d, 5.0)};
+  m.T_task_tool = fs::Isometry3::Identity();
+  m.T_task_tool.translation() = in.vector<fs::Vector3>(d, 0.5);
+  m.T_task_tool.rotate(Eigen::AngleAxisd(in.value(d, 3.0), fs::Vector3::UnitZ()));
+  if (in.bits() % 16 == 0) {
+    m.health.set(fs::HealthFlag::stale);
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("wrench nulling commands a finite rotation within its step limit only when ok",
+          "[reliability][control]") {
+  ft::RandomInputs in;
+  ft::Violations v;
+  const long cases = ft::reliability_cases();
+  fs::NullingConfig cfg;
+  cfg.count = 2;
+  cfg.terms[1].component = 0;
+  cfg.terms[1].axis = fs::Vector3(1.0, 1.0, 0.0);
+  cfg.terms[1].gain = 1e-3;
+  cfg.deadband = 0.1;
+  auto law = fs::WrenchNulling::make(cfg);
+  REQUIRE(law.has_value());
+  for (long k = 0; k < cases; ++k) {
+    const ft::Draw d = in.draw();
+    const fs::TaskMeasurement m = random_measurement(in, d);
+    fs::Decision<6> guard;
+    guard.verdict = static_cast<fs::Verdict>(in.bits() % 4);
+    const auto c = law->update(m, guard);
+    PROPERTY(!c.ok() || (m.ok() && !fs::must_stop(guard.verdict)));
+    PROPERTY(c.ok() || c.increment.isZero(0.0));
+    PROPERTY(c.verdict == guard.verdict);
+    PROPERTY(c.increment.head<3>().isZero(0.0));
+    PROPERTY(!c.ok() || (c.increment.allFinite() &&
+                         c.increment.tail<3>().norm() <= cfg.max_step * (1.0 + 1e-12)));
+  }
+  report(v, cases);
+}
+
+TEST_CASE(
+    "the admittance law steps finitely within its limits only when ok, and a fault stops it "
+    "until a new start",
+    "[reliability][control]") {
+  ft::RandomInputs in;
+  ft::Violations v;
+  const long cases = ft::reliability_cases();
+  fs::AdmittanceConfig cfg;
+  cfg.axes[1].stiffness = 200.0;
+  cfg.axes[4].active = false;
+  auto law = fs::Admittance::make(cfg);
+  REQUIRE(law.has_value());
+  fs::Decision<6> free_guard;
+  free_guard.verdict = fs::Verdict::ok;
+  for (long k = 0; k < cases; ++k) {
+    const ft::Draw d = in.draw();
+    if (!law->running() && in.bits() % 4 == 0) {
+      PROPERTY(law->start(0.0, 0.0, free_guard).ok());
+    }
+    const fs::TaskMeasurement m = random_measurement(in, d);
+    fs::Decision<6> guard;
+    guard.verdict = in.bits() % 8 == 0 ? static_cast<fs::Verdict>(in.bits() % 4) : fs::Verdict::ok;
+    const fs::Wrench desired = in.bits() % 8 == 0 ? fs::Wrench{in.vector<fs::Vector3>(d, 10.0),
+                                                               in.vector<fs::Vector3>(d, 1.0)}
+                                                  : fs::Wrench::Zero();
+    const bool was_running = law->running();
+    const auto c = law->update(m, guard, desired);
+    const bool valid = m.ok() && !fs::must_stop(guard.verdict) && desired.all_finite();
+    PROPERTY(!c.ok() || (valid && was_running));
+    PROPERTY(c.ok() || c.increment.isZero(0.0));
+    PROPERTY(valid || !law->running());
+    PROPERTY(!law->running() || (law->displacement().allFinite() && law->velocity().allFinite()));
+    PROPERTY(!c.ok() || c.increment(4) == 0.0);
+    bool within = c.increment.allFinite();
+    for (int i = 0; i < 6; ++i) {
+      within = within && std::abs(c.increment(i)) <=
+                             cfg.axes[static_cast<std::size_t>(i)].max_step * (1.0 + 1e-12);
+    }
+    PROPERTY(!c.ok() || within);
+  }
+  report(v, cases);
+}
+
+TEST_CASE("the stiffness estimate is finite and positive whenever valid, NaN otherwise",
+          "[reliability][control]") {
+  ft::RandomInputs in;
+  ft::Violations v;
+  const long cases = ft::reliability_cases();
+  fs::StiffnessEstimator<16> est(1e-6, 6);
+  double x = 0.0;
+  for (long k = 0; k < cases; ++k) {
+    const ft::Draw d = in.draw();
+    if (in.bits() % 256 == 0) {
+      est.reset();
+      PROPERTY(!est.valid());
+    }
+    // Mostly a contact (f = -k x + noise) with random jumps, sometimes any value at all.
+    const auto u = in.bits() % 8;
+    x = u == 0 ? in.value(d, 1.0) : x + 1e-4 * (in.unit() - 0.3);
+    const double f =
+        u == 1 ? in.value(d, 1e3) : -500.0 * x + 0.01 * in.value(ft::Draw::ordinary, 1.0);
+    (void)est.add(x, f);
+    PROPERTY(!est.valid() || (std::isfinite(est.stiffness()) && est.stiffness() > 0.0));
+    PROPERTY(est.valid() || std::isnan(est.stiffness()));
+    PROPERTY(est.pairs() >= 0 && est.pairs() <= 16 * 15 / 2);
+    if (!std::isfinite(x)) {
+      x = 0.0;
+    }
   }
   report(v, cases);
 }

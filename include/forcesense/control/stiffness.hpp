@@ -43,7 +43,8 @@ namespace forcesense {
 /// sample that entered (a still tool says nothing about stiffness, and its noise would dominate
 /// the slope). The estimate is the Theil-Sen slope: the median of the pairwise slopes of pairs
 /// at least `min_motion` apart, robust to up to ~29 % outliers; it is `valid()` once
-/// `min_pairs` such pairs exist and the median is positive.
+/// `min_pairs` such pairs exist and the median is positive. A pair whose slope overflows the
+/// double range (finite but huge samples) does not count, so a valid estimate is finite.
 ///
 /// Invariants: `min_motion > 0`; the window holds at most `Window` samples.
 /// \tparam Window samples kept (>= 3)
@@ -111,9 +112,13 @@ class StiffnessEstimator {
     for (int i = 0; i < count_; ++i) {
       for (int j = i + 1; j < count_; ++j) {
         const double dx = xs_[static_cast<std::size_t>(j)] - xs_[static_cast<std::size_t>(i)];
-        if (std::abs(dx) >= min_motion_) {
-          slopes_[n++] =
-              -(fs_[static_cast<std::size_t>(j)] - fs_[static_cast<std::size_t>(i)]) / dx;
+        if (!std::isfinite(dx) || std::abs(dx) < min_motion_) {
+          continue;
+        }
+        const double slope =
+            -(fs_[static_cast<std::size_t>(j)] - fs_[static_cast<std::size_t>(i)]) / dx;
+        if (std::isfinite(slope)) {
+          slopes_[n++] = slope;
         }
       }
     }
@@ -129,7 +134,7 @@ class StiffnessEstimator {
     if (n % 2 == 0) {
       const double lower =
           *std::max_element(slopes_.begin(), slopes_.begin() + mid);  // the other middle value
-      med = 0.5 * (med + lower);
+      med = 0.5 * med + 0.5 * lower;  // no overflow for huge slopes of one sign
     }
     k_ = med;
   }
