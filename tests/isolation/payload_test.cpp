@@ -222,6 +222,29 @@ TEST_CASE("identify_payload refuses bad input, naming it", "[isolation][payload]
     REQUIRE_FALSE(e.has_value());
     CHECK((e.code() == fs::Errc::ill_conditioned || e.code() == fs::Errc::degenerate));
   }
+  SECTION("poses a hair apart on the joint torque sensors (a fuzzer's input)") {
+    // Nine K1207i poses at zero, one of them turned by 4e-155 rad: scaled to unit norm the
+    // columns looked independent (condition 3.5) and the CoG came out at 5e138 m with an
+    // infinite standard deviation, reported as success.
+    const auto joints = ft::k1207i_joints();
+    std::vector<ft::K1207iState> ks(9);
+    std::vector<ft::K1207iJoints::Sample> kss(9);
+    for (auto& st : ks) {
+      REQUIRE(st.update(ft::K1207i::JointVector::Zero()));
+    }
+    ft::K1207i::JointVector q = ft::K1207i::JointVector::Zero();
+    q(0) = -4.0719e-155;
+    q(1) = 1.39457e-306;
+    REQUIRE(ks[0].update(q));
+    for (auto& smp : kss) {
+      smp.value.setZero();
+    }
+    const auto e = fs::identify_payload(joints, std::span<const ft::K1207iState>(ks),
+                                        std::span<const ft::K1207iJoints::Sample>(kss));
+    REQUIRE_FALSE(e.has_value());
+    CHECK((e.code() == fs::Errc::degenerate || e.code() == fs::Errc::ill_conditioned));
+    CHECK(e.error().message.find("excite") != std::string::npos);
+  }
   SECTION("a skin does not see the payload") {
     const auto skin = ft::k1207i_skin();
     std::vector<ft::K1207iState> ks(3);

@@ -188,7 +188,8 @@ void payload_rows(const S& sensor,
 /// sample fails `sensor.check()` or a state is invalid; the index is named); `degenerate` (the
 /// poses do not excite the parameters, such as poses that differ only by a rotation about
 /// gravity, or a sensor that does not see the payload; the parameters that cannot be told apart
-/// are named); `ill_conditioned` (condition number above `options.max_condition`).
+/// are named); `ill_conditioned` (condition number above `options.max_condition`, or an estimate
+/// or standard deviation beyond the double range: a parameter whose regressor column is tiny).
 /// \param[in] sensor  the sensor policy (its `internal()` with no payload is the known part)
 /// \param[in] states  chain state of each static pose (dim K)
 /// \param[in] samples the sensor's reading in each pose, each averaged over a still window
@@ -246,6 +247,19 @@ template <class S, class State>
       return make_error(Errc::degenerate,
                         "identify_payload: this sensor does not see the payload's weight in any "
                         "pose (its internal() does not depend on the payload)");
+    }
+    // The least squares scale columns to unit norm, so a payload parameter whose column is
+    // negligible beside the others (poses that differ by a tiny angle) would look excited.
+    const double column_max = A.leftCols(4).colwise().norm().maxCoeff();
+    for (Eigen::Index j = 0; j < 4; ++j) {
+      if (!(A.col(j).norm() > 1e-8 * column_max)) {
+        return make_error(Errc::degenerate,
+                          "identify_payload: the poses do not excite " +
+                              detail::payload_parameter_name<S, State>(j) + " (its regressor is " +
+                              detail::payload_num(A.col(j).norm()) + " against " +
+                              detail::payload_num(column_max) +
+                              "); use poses that turn the tool relative to gravity");
+      }
     }
     // Row groups of one unit; their noise is estimated from the residuals.
     constexpr int groups = 2;
@@ -338,6 +352,30 @@ template <class S, class State>
     }
     e.condition = ls.condition;
     e.samples = static_cast<int>(K);
+    // Well conditioned after column scaling, yet a parameter whose regressor column is tiny
+    // (poses with extreme joint values) has a variance, or a CoG from a vanishing mass, beyond
+    // the double range: not an estimate.
+    const bool finite = std::isfinite(e.payload.mass) && e.payload.cog_tool.allFinite() &&
+                        std::isfinite(e.mass_sd) && e.cog_sd.allFinite() &&
+                        e.covariance.allFinite() && e.bias.allFinite() && e.bias_sd.allFinite() &&
+                        e.noise.allFinite() && e.residual_rms.allFinite();
+    if (!finite) {
+      Eigen::Index worst = 0;  // the parameter with the largest (or a non-finite) variance
+      for (Eigen::Index j = 0; j < p; ++j) {
+        const double vj = ls.cov_factor(j, j);
+        if (!std::isfinite(vj) || vj > ls.cov_factor(worst, worst)) {
+          worst = j;
+          if (!std::isfinite(vj)) {
+            break;
+          }
+        }
+      }
+      return make_error(Errc::ill_conditioned,
+                        "identify_payload: the estimate or its uncertainty overflows (mass " +
+                            detail::payload_num(m) + " kg); the poses barely excite " +
+                            detail::payload_parameter_name<S, State>(worst) +
+                            ": use ordinary poses that turn the tool relative to gravity");
+    }
     return e;
   }
 
