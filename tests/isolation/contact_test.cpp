@@ -16,6 +16,8 @@
 
 namespace fs = forcesense;
 namespace ft = forcesense::test;
+using Catch::Matchers::WithinAbs;
+using Catch::Matchers::WithinRel;
 
 namespace {
 
@@ -134,6 +136,41 @@ TEST_CASE("below the threshold there is no contact, and bad input faults", "[iso
   CHECK(off.health.has(fs::HealthFlag::invalid_input));
   CHECK(fs::line_of_action(bad, 0.5).health.has(fs::HealthFlag::not_finite));
   CHECK(fs::line_of_action(fs::Wrench{}, -1.0).health.has(fs::HealthFlag::invalid_input));
+}
+
+TEST_CASE("huge finite readings give the exact line, or a fault when it overflows the double range",
+          "[isolation][contact]") {
+  // Found by the million-case property (tests/reliability): |f|^2 overflowed to +Inf and the line
+  // came out ok with a zero direction, and f x n overflowed and put the point at Inf, read as ok.
+  // (The property also found crossings lost to rounding, with normals of length 3 to 88 reported
+  // ok: contact_from now refuses a normal off unit length.) Reference: the closed form in long
+  // double (x86's 80-bit format reaches 1e4932).
+  using LV = Eigen::Matrix<long double, 3, 1>;
+  const auto check_exact = [](const fs::Wrench& w) {
+    const auto line = fs::line_of_action(w, 1.0);
+    REQUIRE(line.ok());
+    const LV f = w.force.cast<long double>();
+    const LV n = w.torque.cast<long double>();
+    const LV p = f.cross(n) / f.squaredNorm();
+    const LV u = f / f.norm();
+    for (int i = 0; i < 3; ++i) {
+      CHECK(std::abs(static_cast<long double>(line.point(i)) - p(i)) <=
+            1e-12L * p.cwiseAbs().maxCoeff());
+      CHECK(std::abs(static_cast<long double>(line.direction(i)) - u(i)) <= 1e-12L);
+    }
+  };
+  check_exact({fs::Vector3(2.7e300, 20.7, -17.3), fs::Vector3(0.2, -1.6, -2.4)});
+  check_exact({fs::Vector3(10.6, -20.9, -10.3), fs::Vector3(7.2e307, -4.8, -1.9)});
+  // |f| itself beyond the largest double: no line can be given.
+  const fs::Wrench beyond{fs::Vector3(-4.7e307, -14.2, 1.79e308), fs::Vector3(4.0, -0.3, -2.3)};
+  const auto z = fs::line_of_action(beyond, 1.0);
+  CHECK_FALSE(z.ok());
+  CHECK(z.health.has(fs::HealthFlag::not_finite));
+  CHECK(z.direction.array().isNaN().all());
+  CHECK(z.point.array().isNaN().all());
+  // A point beyond the double range (f x n / |f|^2 with a tiny force): a fault as well.
+  const fs::Wrench tiny{fs::Vector3(1e-300, 0.0, 0.0), fs::Vector3(0.0, 1e10, 0.0)};
+  CHECK(fs::line_of_action(tiny, 0.0).health.has(fs::HealthFlag::not_finite));
 }
 
 TEST_CASE("a 10 N push on a 10 mm sphere is located within 1 mm (median) with Gamma noise",

@@ -1,8 +1,8 @@
 // Property tests of the per-cycle APIs over a million random cases each (fewer in debug and
 // sanitizer builds: see reliability_cases()): ordinary, extreme (finite but huge or tiny) and
-// non-finite inputs, for isolate(), ThresholdMonitor, CollisionDetector, MomentumObserver, the
-// control laws (HybridForceController, WrenchNulling, Admittance, StiffnessEstimator) and the
-// filters. Each checks the fail-safe rule (never ok on a
+// non-finite inputs, for isolate(), the contact point and wrench estimates, ThresholdMonitor,
+// CollisionDetector, MomentumObserver, the control laws (HybridForceController, WrenchNulling,
+// Admittance, StiffnessEstimator) and the filters. Each checks the fail-safe rule (never ok on a
 // non-finite or not-ok input, outputs NaN or zero as documented when not ok, finite figures when
 // ok) and the invariants the API documents (latching, hysteresis, reset).
 #include <cmath>
@@ -13,7 +13,9 @@
 #include <forcesense/control/admittance.hpp>
 #include <forcesense/control/force_to_position.hpp>
 #include <forcesense/control/stiffness.hpp>
+#include <forcesense/isolation/contact.hpp>
 #include <forcesense/isolation/external.hpp>
+#include <forcesense/isolation/wrench_estimate.hpp>
 #include <forcesense/robots/franka_panda.hpp>
 #include <forcesense/safety/collision.hpp>
 #include <forcesense/safety/observer.hpp>
@@ -87,6 +89,92 @@ TEST_CASE("isolate is ok only on finite, healthy inputs and is all NaN otherwise
       PROPERTY(!e.ok() || inputs_ok);
       PROPERTY(e.ok() ? e.value.allFinite() : all_nan(e.value));
     }
+  }
+  report(v, cases);
+}
+
+TEST_CASE(
+    "a contact line or point is finite, unit and pushing into its surface when ok, NaN "
+    "otherwise",
+    "[reliability][isolation]") {
+  ft::RandomInputs in;
+  ft::Violations v;
+  const long cases = ft::reliability_cases();
+  for (long k = 0; k < cases; ++k) {
+    const ft::Draw d = in.draw();
+    const fs::Wrench w{in.vector<fs::Vector3>(d, 50.0), in.vector<fs::Vector3>(d, 5.0)};
+    const double threshold = in.bits() % 16 == 0 ? in.value(d, 10.0) : 1.0;
+    const auto line = fs::line_of_action(w, threshold);
+    PROPERTY(!line.ok() ||
+             (w.all_finite() && std::isfinite(line.force) && line.force >= threshold &&
+              line.point.allFinite() && std::abs(line.direction.norm() - 1.0) < 1e-12 &&
+              std::isfinite(line.moment_residual)));
+    PROPERTY(line.ok() || (all_nan(line.point) && all_nan(line.direction)));
+    fs::ContactPoint c;
+    switch (in.bits() % 3) {
+      case 0: {
+        fs::PlaneSurface plane;
+        plane.point = in.vector<fs::Vector3>(d, 0.1);
+        plane.normal = in.vector<fs::Vector3>(d, 1.0);
+        c = fs::contact_point(w, plane, threshold);
+        break;
+      }
+      case 1: {
+        fs::SphereSurface sphere;
+        sphere.centre = in.vector<fs::Vector3>(d, 0.1);
+        sphere.radius = std::abs(in.value(d, 0.05));
+        c = fs::contact_point(w, sphere, threshold);
+        break;
+      }
+      default: {
+        fs::CylinderSurface cyl;
+        cyl.point = in.vector<fs::Vector3>(d, 0.1);
+        cyl.axis = in.vector<fs::Vector3>(d, 1.0);
+        cyl.radius = std::abs(in.value(d, 0.05));
+        cyl.half_length = in.bits() % 2 ? std::abs(in.value(d, 0.1)) : inf;
+        c = fs::contact_point(w, cyl, threshold);
+        break;
+      }
+    }
+    PROPERTY(!c.ok() ||
+             (line.ok() && c.point.allFinite() && std::abs(c.normal.norm() - 1.0) < 1e-9 &&
+              line.direction.dot(c.normal) < 0.0));
+    PROPERTY(c.ok() || (all_nan(c.point) && all_nan(c.normal)));
+  }
+  report(v, cases);
+}
+
+TEST_CASE("a wrench estimate is finite when ok, well conditioned when trusted, all NaN otherwise",
+          "[reliability][isolation]") {
+  ft::RandomInputs in;
+  ft::Violations v;
+  const long cases = ft::reliability_cases();
+  using Map = Eigen::Matrix<double, 7, 6>;
+  using Vec = Eigen::Matrix<double, 7, 1>;
+  for (long k = 0; k < cases; ++k) {
+    const ft::Draw d = in.draw();
+    Map map = in.vector<Eigen::Matrix<double, 42, 1>>(d, 1.0).reshaped(7, 6);
+    if (in.bits() % 8 == 0) {
+      map.col(static_cast<Eigen::Index>(in.bits() % 6)).setZero();  // an unobservable direction
+    }
+    const Vec r = in.vector<Vec>(d, 20.0);
+    Vec sd = in.vector<Vec>(d, 1.0).cwiseAbs();
+    if (in.bits() % 4 != 0) {
+      sd = sd.cwiseMax(1e-3);
+    }
+    fs::WrenchEstimateOptions o;
+    o.part = static_cast<fs::WrenchPart>(in.bits() % 3);
+    const auto e = fs::estimate_wrench<7>(map, r, sd, o);
+    const bool valid =
+        map.allFinite() && r.allFinite() && sd.allFinite() && (sd.array() > 0.0).all();
+    PROPERTY(!e.health.ok() || valid);
+    // The condition number is +Inf when the rank is short (documented), never NaN when ok.
+    PROPERTY(!e.ok() || (e.wrench.all_finite() && e.covariance.allFinite() && e.condition >= 1.0 &&
+                         e.rank >= 0 && e.rank <= 6));
+    PROPERTY(!e.ok() || std::isfinite(e.condition) || e.near_singular);
+    PROPERTY(!e.trusted() || e.condition <= o.max_condition);
+    PROPERTY(e.health.ok() || (all_nan(e.wrench.force) && all_nan(e.wrench.torque) &&
+                               all_nan(e.covariance) && e.rank == 0));
   }
   report(v, cases);
 }

@@ -86,7 +86,9 @@ struct [[nodiscard]] ContactPoint {
 ///                            (an isolated external wrench)
 /// \param[in] force_threshold smallest |f| taken as a contact [N], >= 0
 /// \return the line; `contact` false below the threshold; a fault (`not_finite` or
-///         `invalid_input`) on a non-finite wrench or a bad threshold
+///         `invalid_input`) on a non-finite wrench or a bad threshold, and `not_finite` when a
+///         finite reading's line overflows the double range (|f| or |n| near the largest
+///         double, or |f| near the smallest)
 /// \note Real-time: noexcept, no allocation.
 [[nodiscard]] inline ContactLine line_of_action(const Wrench& w_sensor,
                                                 double force_threshold) noexcept {
@@ -99,15 +101,21 @@ struct [[nodiscard]] ContactPoint {
     out.health.set(HealthFlag::invalid_input);
     return out;
   }
-  const double f2 = w_sensor.force.squaredNorm();
-  out.force = std::sqrt(f2);
+  out.force = w_sensor.force.stableNorm();  // no overflow of |f|^2 for huge components
   if (!(out.force >= force_threshold) || !(out.force > 0.0)) {
     return out;
   }
   out.contact = true;
-  out.direction = w_sensor.force / out.force;
-  out.point = w_sensor.force.cross(w_sensor.torque) / f2;
-  out.moment_residual = w_sensor.torque.dot(out.direction);
+  const Vector3 u = w_sensor.force / out.force;
+  const Vector3 point = u.cross(w_sensor.torque) / out.force;  // f x n / |f|^2
+  const double moment_residual = w_sensor.torque.dot(u);
+  if (!std::isfinite(out.force) || !point.allFinite() || !std::isfinite(moment_residual)) {
+    out.health.set(HealthFlag::not_finite);
+    return out;
+  }
+  out.direction = u;
+  out.point = point;
+  out.moment_residual = moment_residual;
   return out;
 }
 
@@ -125,6 +133,9 @@ inline double entering_root(double a, double b, double c) noexcept {
   return b >= 0.0 ? (-b - sq) / a : c / (-b + sq);
 }
 
+/// `n` is the outward normal at `p` computed from the surface's geometry, unit when `p` lies on
+/// the surface: a crossing lost to rounding (a line of action far from the surface, huge
+/// readings) gives a normal off unit length and is refused like a miss.
 inline ContactPoint contact_from(const ContactLine& line,
                                  const Vector3& p,
                                  const Vector3& n) noexcept {
@@ -132,13 +143,14 @@ inline ContactPoint contact_from(const ContactLine& line,
   out.force = line.force;
   out.moment_residual = line.moment_residual;
   out.contact = true;
+  const double nn = n.norm();
   // Pushing into the surface: the force points against the outward normal.
-  if (!p.allFinite() || !n.allFinite() || !(line.direction.dot(n) < 0.0)) {
+  if (!p.allFinite() || !(std::abs(nn - 1.0) <= 1e-6) || !(line.direction.dot(n) < 0.0)) {
     out.health.set(HealthFlag::invalid_input);
     return out;
   }
   out.point = p;
-  out.normal = n;
+  out.normal = n / nn;
   return out;
 }
 
