@@ -316,6 +316,12 @@ TEST_CASE("bad input gives NaN and a fault, never a contact", "[isolation][colli
   bad(2) = std::numeric_limits<double>::infinity();
   expect_fault(fs::isolate_collision(joints, state, bad, candidates(), options(0.2)),
                fs::HealthFlag::not_finite);
+  // Finite but huge (found by the million-case property, tests/reliability): the whitened
+  // square overflowed, every fit was Inf, no candidate was chosen, and the result read the
+  // candidate at index -1 and came back ok.
+  bad(2) = 1e300;
+  expect_fault(fs::isolate_collision(joints, state, bad, candidates(), options(0.2)),
+               fs::HealthFlag::not_finite);
   expect_fault(fs::isolate_collision(joints, state, r, candidates(), fs::CollisionOptions<7>{}),
                fs::HealthFlag::invalid_input);  // noise not set
   expect_fault(fs::isolate_collision(joints, state, r, candidates(), options(-0.1)),

@@ -1,18 +1,23 @@
 // Property tests of the per-cycle APIs over a million random cases each (fewer in debug and
 // sanitizer builds: see reliability_cases()): ordinary, extreme (finite but huge or tiny) and
-// non-finite inputs, for isolate(), the contact point and wrench estimates, ThresholdMonitor,
+// non-finite inputs, for isolate(), isolate_collision(), the contact point and wrench estimates,
+// ThresholdMonitor,
 // CollisionDetector, MomentumObserver, the control laws (HybridForceController, WrenchNulling,
 // Admittance, StiffnessEstimator) and the filters. Each checks the fail-safe rule (never ok on a
 // non-finite or not-ok input, outputs NaN or zero as documented when not ok, finite figures when
 // ok) and the invariants the API documents (latching, hysteresis, reset).
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <string_view>
 
 #include <forcesense/chain/chain.hpp>
 #include <forcesense/control/admittance.hpp>
 #include <forcesense/control/force_to_position.hpp>
 #include <forcesense/control/stiffness.hpp>
+#include <forcesense/isolation/collision.hpp>
 #include <forcesense/isolation/contact.hpp>
 #include <forcesense/isolation/external.hpp>
 #include <forcesense/isolation/wrench_estimate.hpp>
@@ -140,6 +145,47 @@ TEST_CASE(
              (line.ok() && c.point.allFinite() && std::abs(c.normal.norm() - 1.0) < 1e-9 &&
               line.direction.dot(c.normal) < 0.0));
     PROPERTY(c.ok() || (all_nan(c.point) && all_nan(c.normal)));
+  }
+  report(v, cases);
+}
+
+TEST_CASE(
+    "isolate_collision is confident only on a finite, detected, explained and unambiguous fit, "
+    "and all NaN on bad input",
+    "[reliability][isolation]") {
+  ft::RandomInputs in;
+  ft::Violations v;
+  // A tenth of the cases: each call fits every candidate (eight here).
+  const long cases = std::max(1L, ft::reliability_cases() / 10);
+  const ft::K1207iJoints joints = ft::k1207i_joints();
+  std::array<fs::ContactCandidate, 8> candidates;
+  for (int c = 0; c < 8; ++c) {
+    auto& cand = candidates[static_cast<std::size_t>(c)];
+    cand.body = 3 + c % 5;
+    cand.p_body = fs::Vector3(0.05 * (c % 3), 0.04, 0.02 * c);
+    cand.n_body = fs::Vector3(0.3, 1.0, 0.2 * (c % 2)).normalized();
+  }
+  fs::CollisionOptions<7> options;
+  options.noise_sigma = JV::Constant(0.5);
+  ft::K1207iState state;
+  for (long k = 0; k < cases; ++k) {
+    const ft::Draw d = in.draw();
+    const bool state_ok = state.update(in.vector<JV>(d, 3.0));
+    const JV r = in.vector<JV>(d, in.bits() % 2 ? 40.0 : 2.0);
+    fs::CollisionOptions<7> o = options;
+    if (in.bits() % 16 == 0) {
+      o.noise_sigma(static_cast<Eigen::Index>(in.bits() % 7)) = in.value(d, 1.0);
+    }
+    const auto e = fs::isolate_collision(joints, state, r, std::span(candidates), o);
+    PROPERTY(!e.ok() || (state_ok && r.allFinite()));
+    PROPERTY(e.ok() || (!e.confident && e.body == -1 && all_nan(e.point_base) && all_nan(e.force) &&
+                        std::isnan(e.chi2)));
+    PROPERTY(!e.ok() || (std::isfinite(e.chi2_null) && e.chi2_null >= 0.0 && !(e.chi2 < 0.0) &&
+                         !(e.likelihood_ratio < 0.0) && !(e.likelihood_ratio > 1.0)));
+    PROPERTY(!e.confident ||
+             (e.detected && e.fit_ok && !e.ambiguous && e.point_base.allFinite() &&
+              e.point_body.allFinite() && e.force.allFinite() && std::isfinite(e.chi2) &&
+              e.body >= 3 && std::string_view(e.reason).empty()));
   }
   report(v, cases);
 }

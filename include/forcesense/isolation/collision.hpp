@@ -198,7 +198,8 @@ inline CollisionEstimate collision_fault(HealthFlag flag, const char* reason) no
 /// (`invalid_state`); a non-finite residual (`not_finite`, first bad component); bad options
 /// (a `noise_sigma` NaN or <= 0, none finite, or a threshold NaN or < 0), no candidates, a
 /// candidate on a body outside [0, dof+2], or a non-finite candidate point or normal
-/// (`invalid_input`); a non-finite contact map (`not_finite`).
+/// (`invalid_input`); a non-finite contact map, a finite residual whose whitened square
+/// overflows the double range, or no candidate with a finite fit (`not_finite`).
 /// \param[in] sensor     the sensor policy
 /// \param[in] state      chain state of this cycle
 /// \param[in] residual   external residual [policy units], e.g. `isolate(...).value`
@@ -252,6 +253,10 @@ template <class S, class State>
   }
   const typename S::Measurement rw = w.cwiseProduct(residual);
   const double rr = rw.squaredNorm();
+  if (!std::isfinite(rr)) {
+    return detail::collision_fault(HealthFlag::not_finite,
+                                   "the whitened residual overflows the double range");
+  }
 
   std::array<double, bodies> body_chi2{};
   body_chi2.fill(inf);
@@ -282,6 +287,9 @@ template <class S, class State>
       best = fit;
       out.candidate = static_cast<int>(c);
     }
+  }
+  if (out.candidate < 0) {
+    return detail::collision_fault(HealthFlag::not_finite, "no candidate's fit is finite");
   }
   const ContactCandidate& hit = candidates[static_cast<std::size_t>(out.candidate)];
   out.body = hit.body;
