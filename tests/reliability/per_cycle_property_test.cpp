@@ -1,12 +1,11 @@
 // Property tests of the per-cycle APIs over a million random cases each (fewer in debug and
 // sanitizer builds: see reliability_cases()): ordinary, extreme (finite but huge or tiny) and
 // non-finite inputs, for isolate(), isolate_collision(), the contact point and wrench estimates,
-// ThresholdMonitor,
-// CollisionDetector, MomentumObserver, the control laws (HybridForceController, WrenchNulling,
-// Admittance, StiffnessEstimator) and the filters. Each checks the fail-safe rule (never ok on a
-// non-finite or not-ok input, outputs NaN or zero as documented when not ok, finite figures when
-// ok) and the invariants the API documents (latching, hysteresis, reset).
-#include <algorithm>
+// ThresholdMonitor, CollisionDetector, MomentumObserver, the control laws (HybridForceController,
+// WrenchNulling, Admittance, StiffnessEstimator) and the filters. Each checks the fail-safe rule
+// (never ok on a non-finite or not-ok input, outputs NaN or zero as documented when not ok, finite
+// figures when ok) and the invariants the API documents (latching, acknowledge, hysteresis,
+// reset).
 #include <array>
 #include <cmath>
 #include <limits>
@@ -155,8 +154,7 @@ TEST_CASE(
     "[reliability][isolation]") {
   ft::RandomInputs in;
   ft::Violations v;
-  // A tenth of the cases: each call fits every candidate (eight here).
-  const long cases = std::max(1L, ft::reliability_cases() / 10);
+  const long cases = ft::reliability_cases();
   const ft::K1207iJoints joints = ft::k1207i_joints();
   std::array<fs::ContactCandidate, 8> candidates;
   for (int c = 0; c < 8; ++c) {
