@@ -389,6 +389,22 @@ TEST_CASE("the momentum observer is never ok on bad input and its residual is fi
   report(v, cases);
 }
 
+namespace {
+
+fs::TaskMeasurement random_measurement(ft::RandomInputs& in, ft::Draw d) {
+  fs::TaskMeasurement m;
+  m.wrench = fs::Wrench{in.vector<fs::Vector3>(d, 50.0), in.vector<fs::Vector3>(d, 5.0)};
+  m.T_task_tool = fs::Isometry3::Identity();
+  m.T_task_tool.translation() = in.vector<fs::Vector3>(d, 0.5);
+  m.T_task_tool.rotate(Eigen::AngleAxisd(in.value(d, 3.0), fs::Vector3::UnitZ()));
+  if (in.bits() % 16 == 0) {
+    m.health.set(fs::HealthFlag::stale);
+  }
+  return m;
+}
+
+}  // namespace
+
 TEST_CASE(
     "the hybrid force controller commands a finite, bounded step only when ok and holds "
     "otherwise",
@@ -407,14 +423,7 @@ TEST_CASE(
   REQUIRE(ctl->set_force_target({fs::Vector3(0.0, 0.0, -5.0), fs::Vector3::Zero()}));
   for (long k = 0; k < cases; ++k) {
     const ft::Draw d = in.draw();
-    fs::TaskMeasurement m;
-    m.wrench = fs::Wrench{in.vector<fs::Vector3>(d, 50.0), in.vector<fs::Vector3>(d, 5.0)};
-    m.T_task_tool = fs::Isometry3::Identity();
-    m.T_task_tool.translation() = in.vector<fs::Vector3>(d, 0.5);
-    m.T_task_tool.rotate(Eigen::AngleAxisd(in.value(d, 3.0), fs::Vector3::UnitZ()));
-    if (in.bits() % 16 == 0) {
-      m.health.set(fs::HealthFlag::stale);
-    }
+    const fs::TaskMeasurement m = random_measurement(in, d);
     fs::Decision<6> guard;
     guard.verdict = static_cast<fs::Verdict>(in.bits() % 4);
     const auto c = ctl->update(m, guard);
@@ -428,22 +437,6 @@ TEST_CASE(
   }
   report(v, cases);
 }
-
-namespace {
-
-fs::TaskMeasurement random_measurement(ft::RandomInputs& in, ft::Draw d) {
-  fs::TaskMeasurement m;
-  m.wrench = fs::Wrench{in.vector<fs::Vector3>(d, 50.0), in.vector<fs::Vector3>(d, 5.0)};
-  m.T_task_tool = fs::Isometry3::Identity();
-  m.T_task_tool.translation() = in.vector<fs::Vector3>(d, 0.5);
-  m.T_task_tool.rotate(Eigen::AngleAxisd(in.value(d, 3.0), fs::Vector3::UnitZ()));
-  if (in.bits() % 16 == 0) {
-    m.health.set(fs::HealthFlag::stale);
-  }
-  return m;
-}
-
-}  // namespace
 
 TEST_CASE("wrench nulling commands a finite rotation within its step limit only when ok",
           "[reliability][control]") {
