@@ -34,8 +34,8 @@
 ///   (void)state.update(q);
 ///   const auto d = detector->update(joints, state, sample, payload, bias, qd_cmd, qdd_cmd);
 ///   if (d.stop()) { stop_arm(); }          // collision (latched) or sensor_fault
-///   if (d.fresh && detector->latched()) { (void)detector->acknowledge(); }  // when the arm is
-///   free
+///   // once the arm is free again, re-arm (refused while the residual is near the band):
+///   if (d.fresh && detector->latched()) { (void)detector->acknowledge(); }
 /// \endcode
 /// Source: thesis sections 5.3 and 6.3.3.2, Figure 5-4, Table 6-4
 /// (shared/data/thesis/rrc_collision_demo.md).
