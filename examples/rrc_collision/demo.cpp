@@ -612,12 +612,6 @@ MonitorRun monitor(const std::vector<sim::RawSample>& stream,
   constexpr double period = 0.02;
   constexpr double max_age = 0.5 * period;
   double last_arrival = stream.empty() ? 0.0 : stream.front().stamp + stream.front().delay;
-  // After a collision the arm is held: the detector stays latched (every data point a stop)
-  // until `acknowledge()` finds a data point's residual back inside 70 % of its band (the
-  // detector's `rearm_fraction`), as an operator re-arms once the arm is free. Re-arming at once
-  // would read a drifting channel that model error pulls back under the band as ok a moment
-  // after it stopped the arm, and `reset()` would take a push still going on for a new payload.
-  bool held = false;
   for (const auto& x : stream) {
     const double arrival = x.stamp + x.delay;
     for (double tick = last_arrival + period; tick < arrival - 0.5 * period; tick += period) {
@@ -625,7 +619,6 @@ MonitorRun monitor(const std::vector<sim::RawSample>& stream,
         out.stops_s.push_back(tick);
         out.stop_verdicts.push_back(static_cast<int>(fs::Verdict::sensor_fault));
         detector->reset();  // no data: the next verdict needs a whole new block
-        held = false;
         block_faults.clear();
         block_collisions.clear();
       }
@@ -659,6 +652,13 @@ MonitorRun monitor(const std::vector<sim::RawSample>& stream,
         model = full;
       }
     }
+    // After a collision the arm is held: the detector stays latched (every data point a stop)
+    // until `acknowledge()` finds a data point's residual back inside 70 % of its band (the
+    // detector's `rearm_fraction`), as an operator re-arms once the arm is free. Re-arming at
+    // once would read a drifting channel that model error pulls back under the band as ok a
+    // moment after it stopped the arm, and `reset()` would take a push still going on for a new
+    // payload. A collision verdict is an alarm when it latches, a hold while latched before.
+    const bool held = detector->latched();
     const auto d = detector->update(sensors, state, ext, x.stamp, payload, x.qd_ref, x.qdd_ref);
     if (x.fault >= 0 &&
         std::find(block_faults.begin(), block_faults.end(), x.fault) == block_faults.end()) {
@@ -705,9 +705,8 @@ MonitorRun monitor(const std::vector<sim::RawSample>& stream,
       out.collisions_s.push_back(d.latest);
       if (!held) {
         out.alarms_s.push_back(d.latest);
-        held = true;
-      } else if (detector->acknowledge()) {
-        held = false;  // re-armed: the run goes on to count every detection
+      } else {
+        (void)detector->acknowledge();  // re-armed once quiet: the run counts every detection
       }
     }
   }
