@@ -157,7 +157,6 @@ class CollisionDetector {
     mismatch_ = nan();
     last_ = Result{};
     last_.health.set(HealthFlag::warming_up);
-    last_ratio_ = nan();
   }
 
   /// \brief Re-arms after a collision: clears the latch and the debounce history when the last
@@ -169,7 +168,8 @@ class CollisionDetector {
   ///         residual is still near or over the band, or the last reading was a fault)
   /// \note Real-time: noexcept, no allocation.
   [[nodiscard]] bool acknowledge() noexcept {
-    if (latched_ && last_ratio_ < config_.rearm_fraction) {
+    // The last data point's ratio; NaN after a fault or a reset (`Decision`'s default).
+    if (latched_ && last_.ratio < config_.rearm_fraction) {
       latched_ = false;
       latched_fired_.reset();
       history_ = 0;
@@ -253,7 +253,6 @@ class CollisionDetector {
       fault.health.set(HealthFlag::invalid_input);
       restart_block();
       last_ = fault;
-      last_ratio_ = nan();
       return fault;
     }
     if (payload.mass != payload_.mass || payload.cog_tool != payload_.cog_tool) {
@@ -298,7 +297,6 @@ class CollisionDetector {
       d.verdict = Verdict::sensor_fault;
       d.health.set(HealthFlag::invalid_state);
       last_ = d;
-      last_ratio_ = nan();
       return d;
     }
     // Finite but huge inputs can overflow the block's sums or a band: never band-test an Inf
@@ -312,7 +310,6 @@ class CollisionDetector {
       d.ratio = nan();
       d.health.set(HealthFlag::not_finite);
       last_ = d;
-      last_ratio_ = nan();
       return d;
     }
     if (onset_) {
@@ -355,7 +352,6 @@ class CollisionDetector {
     d.verdict =
         latched_ ? Verdict::collision : (d.payload_mismatch ? Verdict::contact : Verdict::ok);
     last_ = d;
-    last_ratio_ = d.ratio;
     return d;
   }
 
@@ -394,7 +390,6 @@ class CollisionDetector {
   std::bitset<static_cast<std::size_t>(size)> latched_fired_{};
   bool onset_ = true;
   double mismatch_ = nan();
-  double last_ratio_ = nan();  ///< the last good data point's largest |residual| / band
   Payload payload_{};
   Result last_{};
 };
