@@ -169,7 +169,10 @@ inline ForceFit fit_force(const Matrix3& H,
     T.col(1) = n.cross(T.col(0));
     const Eigen::Matrix2d H2 = T.transpose() * H * T;
     const Eigen::Vector2d g2 = T.transpose() * g;
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es2(H2);
+    // computeDirect: Eigen's closed form for 2x2 (the iterative solver's Householder path for
+    // 2x2 costs every including file seconds of compile time).
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es2;
+    es2.computeDirect(H2);
     const Eigen::Vector2d& l2 = es2.eigenvalues();
     Eigen::Vector2d c = Eigen::Vector2d::Zero();
     for (int i = 0; i < 2; ++i) {

@@ -396,7 +396,8 @@ class DoorOpening {
     f.hinge = fit->circle.centre;
     f.radius = fit->circle.radius;
     f.covariance = fit->circle.covariance;
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(fit->circle.centre_covariance());
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es;  // closed form (see isolate_collision)
+    es.computeDirect(fit->circle.centre_covariance(), Eigen::EigenvaluesOnly);
     f.hinge_sd = std::sqrt(std::max(es.eigenvalues()(1), 0.0));
     f.side = fit->side;
     f.side_sigmas = fit->side_sigmas;

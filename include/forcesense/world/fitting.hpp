@@ -802,7 +802,8 @@ Expected<Line2Fit> fit_line(std::span<const Eigen::Vector2d> points,
   if (Status s = detail::check_spread(*m, options.coincident_tolerance, what); !s) {
     return s.error();
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(m->scatter);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig;  // closed form (see isolate_collision)
+  eig.computeDirect(m->scatter);
   const double l2 = std::max(0.0, eig.eigenvalues()(0));
   const double l1 = eig.eigenvalues()(1);
   const double s1 = std::sqrt(l1);
@@ -1001,7 +1002,8 @@ Expected<CircleFit> fit_circle(std::span<const Eigen::Vector2d> points,
   if (Status s = detail::check_spread(*m, options.coincident_tolerance, what.c_str()); !s) {
     return s.error();
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(m->scatter);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig;  // closed form (see isolate_collision)
+  eig.computeDirect(m->scatter);
   const double ratio =
       std::sqrt(std::max(0.0, eig.eigenvalues()(0))) / std::sqrt(eig.eigenvalues()(1));
   if (!(ratio >= options.collinear_ratio)) {
