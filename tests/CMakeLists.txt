@@ -39,14 +39,15 @@ foreach(area IN LISTS children)
   endif()
 endforeach()
 
-# The Monte Carlo and 10^8-sample tests spend minutes inside Eigen at -O0; the sanitized build
-# compiles their files (and the shared fits they call) at -O1, sanitizers still on.
+# The Monte Carlo, 10^8-sample, property and search tests spend minutes inside Eigen at -O0;
+# the sanitized build compiles their files (and the shared fits they call) at -O1, sanitizers on.
 if(FORCESENSE_SANITIZE)
   set_source_files_properties(
     world/fitting_montecarlo_test.cpp world/fitting_test.cpp sensors/calibration_test.cpp
     safety/observer_test.cpp safety/sensitivity_test.cpp isolation/payload_montecarlo_test.cpp
     isolation/collision_test.cpp isolation/friction_fit_test.cpp
     signal/filters_drift_test.cpp signal/filters_exact_test.cpp support/compiled_fits.cpp
+    sim/cabinet_test.cpp realtime/collision_realtime_test.cpp reliability/per_cycle_property_test.cpp
     PROPERTIES COMPILE_OPTIONS -O1)
 endif()
 

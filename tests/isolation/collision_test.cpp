@@ -382,7 +382,11 @@ TEST_CASE("Monte Carlo on the K1207i: confident answers name the right link",
   REQUIRE(opt.noise_sigma.minCoeff() > 0.18);
   REQUIRE(opt.noise_sigma.maxCoeff() < 0.22);
 
+#if defined(FORCESENSE_SANITIZED)
+  constexpr int trials_per_link = 100;  // memory and UB checks, not statistics: a third of the run
+#else
   constexpr int trials_per_link = 300;
+#endif
   std::array<int, 8> best_right{};
   std::array<int, 8> confident{};
   std::array<int, 8> confident_right{};
