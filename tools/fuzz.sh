@@ -5,7 +5,8 @@
 # New inputs go to build/fuzz/corpus/<name> (kept between runs), crashes to
 # build/fuzz/artifacts/<name>-crash-*; reproduce one with build/fuzz/fuzz/forcesense_fuzz_<name> FILE.
 # Exits non-zero when a target finds a crash, a hang (over 10 s on one input) or a leak.
-# FUZZ_JOBS sets the build's parallel jobs (default 2); FUZZ_SEED fixes libFuzzer's seed (CI).
+# FUZZ_JOBS sets the build's parallel jobs and how many targets run at once (default 2); FUZZ_SEED
+# fixes libFuzzer's seed (CI).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-10}
@@ -24,23 +25,32 @@ for n in "${names[@]}"; do targets+=("forcesense_fuzz_$n"); done
 cmake --build "$build" -j "${FUZZ_JOBS:-2}" --target "${targets[@]}"
 echo "fuzz: built ${#names[@]} target(s) in $(( $(date +%s) - t0 )) s"
 
-failed=0
-for n in "${names[@]}"; do
-  work="$build/corpus/$n"
+# One target per job at a time (FUZZ_JOBS), each to its own log; results in the order named.
+run_one() {
+  local n=$1 work="$build/corpus/$1" log="$build/fuzz_$1.log" rc=0 runs
   mkdir -p "$work" "$build/artifacts"
-  log="$build/fuzz_$n.log"
-  rc=0
   "$build/fuzz/forcesense_fuzz_$n" "$work" "fuzz/corpus/$n" -max_total_time="$seconds" \
     -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 ${FUZZ_SEED:+-seed="$FUZZ_SEED"} \
     -artifact_prefix="$build/artifacts/$n-" >"$log" 2>&1 || rc=$?
   runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
   if [ "$rc" -ne 0 ]; then
-    failed=1
     echo "fuzz: $n FAILED after ${runs:-?} inputs (exit $rc); log $log:"
     grep -E 'fuzz check failed|ERROR|SUMMARY|Test unit written' "$log" || tail -20 "$log"
   else
     echo "fuzz: $n ok, ${runs:-?} inputs in $seconds s, corpus $(ls "$work" | wc -l) files"
   fi
+  return "$rc"
+}
+pids=()
+for n in "${names[@]}"; do
+  while [ "$(jobs -rp | wc -l)" -ge "${FUZZ_JOBS:-2}" ]; do wait -n || true; done
+  run_one "$n" >"$build/fuzz_$n.result" &
+  pids+=($!)
+done
+failed=0
+for i in "${!names[@]}"; do
+  wait "${pids[$i]}" || failed=1
+  cat "$build/fuzz_${names[$i]}.result"
 done
 echo "fuzz: done in $(( $(date +%s) - t0 )) s"
 exit "$failed"
