@@ -1264,9 +1264,27 @@ inline Expected<CurveFeature> curve_feature(const PolynomialFit& fit,
       binom = binom * static_cast<double>(k - j) / static_cast<double>(j + 1);
     }
   }
+  // c' = M c and Σ' = M Σ Mᵀ as loops over the upper triangle of M (p ≤ 10): Eigen's dynamic
+  // matrix product here would be instantiated in every file that includes this header.
   CurveFeature f;
-  f.coefficients = M * fit.coefficients;
-  f.covariance = M * fit.covariance * M.transpose();
+  f.coefficients = CurveFeature::Coefficients::Zero(p);
+  CurveFeature::Covariance MS = CurveFeature::Covariance::Zero(p, p);  // M Σ
+  for (Eigen::Index j = 0; j < p; ++j) {
+    for (Eigen::Index k = j; k < p; ++k) {
+      f.coefficients(j) += M(j, k) * fit.coefficients(k);
+      for (Eigen::Index l = 0; l < p; ++l) {
+        MS(j, l) += M(j, k) * fit.covariance(k, l);
+      }
+    }
+  }
+  f.covariance = CurveFeature::Covariance::Zero(p, p);
+  for (Eigen::Index j = 0; j < p; ++j) {
+    for (Eigen::Index m = 0; m < p; ++m) {
+      for (Eigen::Index l = m; l < p; ++l) {
+        f.covariance(j, m) += MS(j, l) * M(m, l);
+      }
+    }
+  }
   f.x_offset = x_offset;
   f.x_scale = x_scale;
   return f;
