@@ -11,6 +11,8 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <Eigen/QR>
 
 #include <forcesense/isolation/collision.hpp>
@@ -435,4 +437,51 @@ TEST_CASE("Monte Carlo on the K1207i: confident answers name the right link",
   CHECK(confident[4] >= trials_per_link / 4);
   CHECK(confident[6] >= trials_per_link / 4);
   CHECK(confident[7] >= trials_per_link / 4);
+}
+
+TEST_CASE("the 3x3 Cholesky solve matches a pivoted LU and gives the exact 1-norm condition",
+          "[isolation][collision]") {
+  // Reference: Eigen's full-pivoting LU for the solution and the explicit inverse for the
+  // reciprocal condition number 1 / (|H|_1 |H^-1|_1), on random symmetric positive definite
+  // matrices with condition numbers from 1 to 1e12 and scales from 1e-6 to 1e6.
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uniform_real_distribution<double> expo(0.0, 12.0);
+  std::uniform_real_distribution<double> scale(-6.0, 6.0);
+  for (int t = 0; t < 2000; ++t) {
+    const fs::Matrix3 Q = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
+    const double s = std::pow(10.0, scale(rng));
+    const fs::Vector3 lam(s, s * std::pow(10.0, -expo(rng) * 0.5), s * std::pow(10.0, -expo(rng)));
+    const fs::Matrix3 H = Q * lam.asDiagonal() * Q.transpose();
+    const fs::Matrix3 Hs = 0.5 * (H + H.transpose());
+    const fs::Vector3 g(u(rng), u(rng), u(rng));
+    fs::Vector3 x = fs::Vector3::Constant(std::numeric_limits<double>::quiet_NaN());
+    const double rc = fs::detail::cholesky_solve3(Hs, g, x);
+    const Eigen::FullPivLU<fs::Matrix3> lu(Hs);
+    const double rc_ref = 1.0 / (Hs.cwiseAbs().colwise().sum().maxCoeff() *
+                                 lu.inverse().cwiseAbs().colwise().sum().maxCoeff());
+    INFO("trial " << t << ", rcond " << rc_ref);
+    if (rc_ref < 1e-15) {
+      continue;  // not numerically positive definite: either answer is allowed
+    }
+    REQUIRE(rc > 0.0);
+    CHECK_THAT(rc, WithinRel(rc_ref, 1e-9 + 1e-13 / rc_ref));  // rounding grows as 1/rcond
+    const fs::Vector3 x_ref = lu.solve(g);
+    CHECK((x - x_ref).norm() <= 1e-14 / rc_ref * x_ref.norm() + 1e-300);
+  }
+  // Not positive definite, or not finite: 0 and the output untouched.
+  const fs::Vector3 g(1.0, 2.0, 3.0);
+  for (const fs::Matrix3& H :
+       {fs::Matrix3(fs::Matrix3::Zero()), fs::Matrix3(fs::Vector3(1.0, -1.0, 1.0).asDiagonal()),
+        fs::Matrix3(fs::Vector3(1.0, 1.0, 0.0).asDiagonal()),
+        fs::Matrix3(fs::Matrix3::Constant(std::numeric_limits<double>::quiet_NaN())),
+        fs::Matrix3(fs::Matrix3::Identity() * std::numeric_limits<double>::infinity())}) {
+    fs::Vector3 x = fs::Vector3::Constant(7.0);
+    CHECK(fs::detail::cholesky_solve3(H, g, x) == 0.0);
+    CHECK(x == fs::Vector3::Constant(7.0));
+  }
+  fs::Vector3 x;
+  CHECK_THAT(fs::detail::cholesky_solve3(fs::Matrix3::Identity() * 4.0, g, x),
+             WithinRel(1.0, 1e-15));
+  CHECK((x - g / 4.0).norm() < 1e-15);
 }

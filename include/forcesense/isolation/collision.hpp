@@ -45,18 +45,18 @@
 ///   else if (hit.confident) { report(hit.body, hit.point_base, hit.force); }
 ///   else { std::puts(hit.reason); }                  // within the noise, ambiguous, poor fit
 /// \endcode
-/// Cost: one contact map and one 3x3 solve per candidate (pivoted Cholesky; an eigen-decomposition
+/// Cost: one contact map and one 3x3 solve per candidate (Cholesky; an eigen-decomposition
 /// when the map is nearly rank-deficient; a 2x2 one more when the free solution pulls); see
 /// benchmarks/isolation_bench.cpp.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
 #include <limits>
 #include <span>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
@@ -126,8 +126,8 @@ namespace detail {
 /// Relative eigenvalue below which a direction of the normal matrix counts as unobservable.
 inline constexpr double collision_rank_tol = 1e-10;
 
-/// Reciprocal condition estimate above which the normal matrix is solved by Cholesky.
-inline constexpr double collision_ldlt_rcond = 1e-8;
+/// Reciprocal condition number (1-norm) above which the normal matrix is solved by Cholesky.
+inline constexpr double collision_cholesky_rcond = 1e-8;
 
 /// A force and its whitened chi2.
 struct ForceFit {
@@ -136,6 +136,59 @@ struct ForceFit {
   int rank = 0;
 };
 
+/// Cholesky solve of `H x = g` for a symmetric 3x3 `H`, written out (Eigen's LDLT and its
+/// condition estimator cost every including file about a second of compile time).
+/// \return the reciprocal condition number of `H` in the 1-norm, exact (from the inverse); 0
+///         when `H` is not positive definite or not finite (then `x` is not written)
+inline double cholesky_solve3(const Matrix3& H, const Vector3& g, Vector3& x) noexcept {
+  Matrix3 L = Matrix3::Zero();
+  for (int j = 0; j < 3; ++j) {
+    double d = H(j, j);
+    for (int k = 0; k < j; ++k) {
+      d -= L(j, k) * L(j, k);
+    }
+    if (!(d > 0.0) || !std::isfinite(d)) {
+      return 0.0;
+    }
+    L(j, j) = std::sqrt(d);
+    for (int i = j + 1; i < 3; ++i) {
+      double v = H(i, j);
+      for (int k = 0; k < j; ++k) {
+        v -= L(i, k) * L(j, k);
+      }
+      L(i, j) = v / L(j, j);
+    }
+  }
+  const auto solve = [&L](const Vector3& b) {
+    Vector3 y;
+    for (int i = 0; i < 3; ++i) {  // L y = b
+      double v = b(i);
+      for (int k = 0; k < i; ++k) {
+        v -= L(i, k) * y(k);
+      }
+      y(i) = v / L(i, i);
+    }
+    for (int i = 2; i >= 0; --i) {  // L^T x = y
+      double v = y(i);
+      for (int k = i + 1; k < 3; ++k) {
+        v -= L(k, i) * y(k);
+      }
+      y(i) = v / L(i, i);
+    }
+    return y;
+  };
+  double norm_inv = 0.0;
+  for (int j = 0; j < 3; ++j) {
+    norm_inv = std::max(norm_inv, solve(Vector3::Unit(j)).cwiseAbs().sum());
+  }
+  const double rcond = 1.0 / (H.cwiseAbs().colwise().sum().maxCoeff() * norm_inv);
+  if (!(rcond > 0.0) || !std::isfinite(rcond)) {
+    return 0.0;
+  }
+  x = solve(g);
+  return rcond;
+}
+
 /// Minimum-norm weighted least squares `min |A f - r|^2` from `H = A^T A`, `g = A^T r`,
 /// `rr = r^T r`; with `push_only`, subject to `f . n <= 0`.
 inline ForceFit fit_force(const Matrix3& H,
@@ -143,13 +196,12 @@ inline ForceFit fit_force(const Matrix3& H,
                           const Vector3& n,
                           bool push_only) noexcept {
   ForceFit out;
-  // Well-conditioned (the common case): a pivoted Cholesky solve. Otherwise the minimum-norm
-  // solution from the eigen-decomposition, dropping the unobservable directions.
-  const Eigen::LDLT<Matrix3> ldlt(H);
-  if (ldlt.info() == Eigen::Success && ldlt.isPositive() && ldlt.rcond() > collision_ldlt_rcond) {
-    out.f = ldlt.solve(g);
+  // Well-conditioned (the common case): a Cholesky solve. Otherwise the minimum-norm solution
+  // from the eigen-decomposition, dropping the unobservable directions.
+  if (cholesky_solve3(H, g, out.f) > collision_cholesky_rcond) {
     out.rank = 3;
   } else {
+    out.f.setZero();
     const Eigen::SelfAdjointEigenSolver<Matrix3> es(H);
     const Vector3& lam = es.eigenvalues();  // ascending
     const double tol = collision_rank_tol * lam(2);
