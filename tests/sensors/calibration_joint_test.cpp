@@ -577,6 +577,41 @@ std::vector<double> zero_torque_angles(const JointVector& q0, int joint) {
 
 }  // namespace
 
+TEST_CASE("a sweep offset that overflows the double range is refused by both sweep methods",
+          "[sensors][calibration][joint][probe]") {
+  // Found by the calibration fuzz target: a gain of 7.7e262 N m per count and a sinusoid of
+  // 1.5e65 counts pass every check, and -gain x zero-torque counts is -Inf. Counts and gain
+  // are finite, so only the product shows the overflow.
+  SyntheticRrc rrc(20261215U);
+  std::vector<JointVector> q;
+  std::vector<JointVector> c;
+  const double gain = 7.65e262;
+  SECTION("full turn") {
+    rrc.sweep(q_odd, 3, -std::numbers::pi, std::numbers::pi, 3601, q, c);
+    for (std::size_t k = 0; k < q.size(); ++k) {
+      c[k](2) = 1e60 + 1.5e65 * std::sin(q[k](2));
+    }
+    const auto r = fs::offset_from_full_sweep(q, c, 3, gain);
+    REQUIRE_FALSE(r.has_value());
+    CHECK(r.code() == fs::Errc::not_finite);
+    CHECK(r.error().message.find("overflow") != std::string::npos);
+    // The same sweep with a sane gain is a result with finite figures.
+    const auto sane = fs::offset_from_full_sweep(q, c, 3, 1e-250);
+    REQUIRE(sane.has_value());
+    CHECK(std::isfinite(sane->offset));
+  }
+  SECTION("partial range") {
+    rrc.sweep(q_even, 2, fs::units::from_deg(-120.0), fs::units::from_deg(120.0), 4801, q, c);
+    for (std::size_t k = 0; k < q.size(); ++k) {
+      c[k](1) = 1e60 + 1.5e65 * std::cos(q[k](1));
+    }
+    const auto r = fs::offset_from_extremum(q, c, 2, gain);
+    REQUIRE_FALSE(r.has_value());
+    CHECK(r.code() == fs::Errc::not_finite);
+    CHECK(r.error().message.find("overflow") != std::string::npos);
+  }
+}
+
 TEST_CASE("a dead sensor (constant counts over the sweep) is refused by both sweep methods",
           "[sensors][calibration][joint][probe]") {
   SyntheticRrc rrc(20261215U);

@@ -1372,6 +1372,19 @@ inline Status cal_apply_sinusoid_check(const CalSinusoidCheck& chk,
   return {};
 }
 
+/// A sweep offset whose figures overflowed (a huge gain or count level: offset = -gain x counts)
+/// is an error, never a result.
+inline Status cal_check_offset_finite(const SweepOffset& r, const char* what) {
+  if (std::isfinite(r.offset) && std::isfinite(r.zero_torque_counts)) {
+    return {};
+  }
+  return make_error(Errc::not_finite, std::string(what) + ": joint " + std::to_string(r.joint) +
+                                          ": overflow: the offset (-gain x " +
+                                          cal_num(r.zero_torque_counts) +
+                                          " zero-torque counts) is not finite; check the "
+                                          "gain's units and the counts' range");
+}
+
 }  // namespace detail
 
 /// \brief Offset of revolute joint `joint` by centring the gravity sinusoid of a slow full-turn
@@ -1395,7 +1408,8 @@ inline Status cal_apply_sinusoid_check(const CalSinusoidCheck& chk,
 /// Refusals: joint outside 1..dof; sample counts differ or fewer than 4; NaN/Inf; gain not
 /// finite or zero; another joint moved more than `fixed_joint_tolerance` (`invalid_argument`);
 /// the regression is singular (`ill_conditioned`: the joint hardly moved); the amplitude is not
-/// significant, within 5 standard errors of zero (`degenerate`: a dead or constant sensor).
+/// significant, within 5 standard errors of zero (`degenerate`: a dead or constant sensor); the
+/// offset overflows the double range (`not_finite`: a huge gain or count level).
 /// \param[in] q       joint samples [rad], dim dof each
 /// \param[in] counts  raw count samples, same length
 /// \param[in] joint   the swept joint, 1..dof
@@ -1448,6 +1462,9 @@ Expected<SweepOffset> offset_from_full_sweep(
   r.residual_rms = std::sqrt(ls.rss / static_cast<double>(n));
   r.offset = -gain * r.zero_torque_counts;
   r.offset_std = std::abs(gain) * std::sqrt(var * ls.cov_factor(0, 0));
+  if (Status st = detail::cal_check_offset_finite(r, what); !st) {
+    return st.error();
+  }
   const bool turn = r.coverage >= options.full_turn;
   const bool precise = 3.0 * r.offset_std <= options.offset_tolerance;
   r.trusted = turn && precise && sinusoid;
@@ -1661,6 +1678,9 @@ Expected<SweepOffset> offset_from_extremum(const std::vector<Eigen::Matrix<doubl
   r.offset = -gain * r.zero_torque_counts;
   r.offset_std =
       std::abs(gain) * std::sqrt(line.cov(0, 0) + slope * slope * std::max(var_qext, 0.0));
+  if (Status st = detail::cal_check_offset_finite(r, what); !st) {
+    return st.error();
+  }
   const bool precise = 3.0 * r.offset_std <= options.offset_tolerance;
   r.trusted = sinusoid && ratio_ok && extreme_ok && precise;
   if (!ratio_ok) {
