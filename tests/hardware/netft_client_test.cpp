@@ -122,6 +122,8 @@ TEST_CASE("the client drains a burst and hands over the newest record",
   REQUIRE(client.wait(1.0));
   const double now = hw::monotonic_seconds();
   const netft::NetFtCycle c = client.poll(now);
+  INFO("stale reason " << forcesense::to_string(c.stale_reason) << ", flags 0x" << std::hex
+                       << c.sample.status.bits << std::dec << ", lag " << c.lag << " s");
   CHECK(c.fresh);
   CHECK(c.received == 50);
   CHECK(c.skipped == 49);
