@@ -17,6 +17,7 @@
 namespace fs = forcesense;
 namespace ft = forcesense::test;
 using Catch::Matchers::WithinAbs;
+using Catch::Matchers::WithinRel;
 
 namespace {
 
@@ -262,6 +263,58 @@ TEST_CASE("velocity limits scale the whole step and keep its Cartesian direction
   const fs::Vector6 va = J * a.dq;
   const fs::Vector6 vb = J * b.dq;
   CHECK_THAT(va.normalized().dot(vb.normalized()), WithinAbs(1.0, 1e-12));
+}
+
+TEST_CASE("velocity limits cut the null-space step first and never slow the task down",
+          "[chain][ik]") {
+  // The LWA3's 114.6 deg/s at 1 ms: 2 mrad per joint per step. The centring wish (0.5 of each
+  // joint's distance to mid-range, up to 0.5 rad) is far above it; the task steps are not.
+  fs::IkOptions plain;
+  plain.cycle_period = 1e-3;
+  plain.limit_margin = 0.0;
+  fs::IkOptions centred = plain;
+  centred.centring_gain = 0.5;
+  auto ik_plain = fs::DifferentialIk<Lwa3>::make(plain);
+  auto ik_centred = fs::DifferentialIk<Lwa3>::make(centred);
+  REQUIRE(ik_plain.has_value());
+  REQUIRE(ik_centred.has_value());
+  Lwa3::JointVector q = Lwa3::JointVector::Zero();
+  q(1) = 0.6;
+  q(3) = 1.0;
+  q(5) = 0.7;
+  fs::ChainState<Lwa3> state;
+  REQUIRE(state.update(q));
+  Lwa3::Jacobian J;
+  REQUIRE(fs::jacobian(state, Lwa3::tool, fs::Vector3::Zero(), J));
+  const double limit = fs::robots::SchunkLwa3::limits[0].velocity * plain.cycle_period;
+  fs::Vector6 dx;
+  dx << 0.03, -0.02, 0.05, 0.1, 0.0, -0.2;
+  for (const double size : {1e-4, 1e-3, 1.0}) {
+    INFO("task step scaled by " << size);
+    // Position mode: the 4-D null space takes a large part of the centring wish.
+    const auto a = ik_plain->solve(state, size * dx, fs::IkMode::position);
+    const auto b = ik_centred->solve(state, size * dx, fs::IkMode::position);
+    REQUIRE(a.ok());
+    REQUIRE(b.ok());
+    REQUIRE(b.clamped == 0U);
+    CHECK(b.dq.cwiseAbs().maxCoeff() <= limit * (1.0 + 1e-12));
+    // The task part is the plain step, whole or scaled alike; the null-space part adds no
+    // Cartesian motion.
+    CHECK(b.velocity_scale == a.velocity_scale);
+    CHECK((J.topRows<3>() * (b.dq - a.dq)).norm() < 1e-12);
+    CHECK((b.dq - b.dq_null - a.dq).norm() < 1e-15);
+    if (a.velocity_scale < 1.0) {
+      // The task alone needs every bit of the limit: nothing is left for the null space.
+      CHECK(b.null_scale == 0.0);
+      CHECK(b.dq_null.isZero(0.0));
+    } else {
+      // The null-space step is cut to the largest fraction the limits allow: one joint is at
+      // its limit.
+      REQUIRE(b.null_scale > 0.0);
+      REQUIRE(b.null_scale < 1.0);
+      CHECK_THAT(b.dq.cwiseAbs().maxCoeff(), WithinRel(limit, 1e-12));
+    }
+  }
 }
 
 TEST_CASE("IK refuses bad options and gives a zero step on bad input", "[chain][ik]") {

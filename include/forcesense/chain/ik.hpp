@@ -15,8 +15,11 @@
 ///     pseudo-inverse, N = I - J^+ J, not of the damped inverse, so J dq_n = 0 to rounding when
 ///     J has full rank); z = centring (q_mid - q) plus a repulsive term within `limit_margin` of
 ///     a limit;
-///   - velocity limits scale the whole step dq = dq_t + dq_n by one factor s <= 1 (so its
-///     Cartesian direction is kept), s = min_i(v_max_i dt / |dq_i|);
+///   - velocity limits, the task first: the task step is scaled by one factor
+///     s = min(1, min_i(v_max_i dt / |dq_t,i|)) (so its Cartesian direction is kept), and the
+///     null-space step gets what the limits leave, dq = s dq_t + s_n dq_n with the largest
+///     s_n in [0, 1] that keeps every |dq_i| <= v_max_i dt (s_n = 0 when s < 1): a secondary
+///     wish never slows the task down;
 ///   - position limits: a joint whose step would leave [lower, upper] is stopped at the limit
 ///     and the remaining joints re-solve what is left of the task (at most dof rounds).
 ///
@@ -88,7 +91,8 @@ template <int Dof>
 struct [[nodiscard]] IkStep {
   Eigen::Matrix<double, Dof, 1> dq = Eigen::Matrix<double, Dof, 1>::Zero();  ///< joint increment
                                                                              ///< [rad or m]
-  /// The null-space part of `dq` (centring and limit repulsion, scaled with the step) [rad or m]
+  /// The null-space part of `dq` (centring and limit repulsion, cut to the velocity limits the
+  /// task step leaves) [rad or m]
   Eigen::Matrix<double, Dof, 1> dq_null = Eigen::Matrix<double, Dof, 1>::Zero();
   HealthFlags health{};   ///< `invalid_state` / `invalid_input` / `not_finite` when not ok
   bool singular = false;  ///< smallest singular value < singular_threshold
@@ -96,7 +100,8 @@ struct [[nodiscard]] IkStep {
   double sigma_min = std::numeric_limits<double>::quiet_NaN();       ///< smallest singular value
   double manipulability = std::numeric_limits<double>::quiet_NaN();  ///< w = prod(sigma_i)
   double damping = std::numeric_limits<double>::quiet_NaN();         ///< lambda used (> 0)
-  double velocity_scale = 1.0;  ///< factor s <= 1 the step was scaled by for velocity limits
+  double velocity_scale = 1.0;  ///< factor s <= 1 the task step was scaled by for velocity limits
+  double null_scale = 1.0;      ///< factor s_n in [0, 1] the null-space step was scaled by
   int rank = 0;                 ///< singular values above rank_tolerance
   std::uint32_t clamped = 0;    ///< bit i: joint i+1 was stopped at a position limit
 
@@ -336,8 +341,7 @@ class DifferentialIk {
           dq_task(i) = 0.0;
         }
       }
-      dq = fixed_dq + dq_task + dq_null;
-      r.dq_null = dq_null;
+      const JointVector primary = fixed_dq + dq_task;
       if (round == 0) {
         r.sigma_min = S(M - 1);
         r.manipulability = w;
@@ -349,17 +353,27 @@ class DifferentialIk {
           r.singular_direction.template head<M>() = U.col(M - 1);
         }
       }
-      // Velocity limits: one factor for the whole step, so its direction is kept.
+      // Velocity limits: one factor for the task step, so its direction is kept; the null-space
+      // step takes what is left, |primary_i + s_n null_i| <= max_i.
       double s = 1.0;
       for (int i = 0; i < dof; ++i) {
-        const double a = std::abs(dq(i));
+        const double a = std::abs(primary(i));
         if (a > max_step_(i)) {
           s = std::min(s, max_step_(i) / a);
         }
       }
-      dq *= s;
-      r.dq_null *= s;
+      double s_n = s < 1.0 ? 0.0 : 1.0;
+      for (int i = 0; i < dof && s_n > 0.0; ++i) {
+        const double b = std::abs(dq_null(i));
+        if (std::abs(primary(i) + dq_null(i)) > max_step_(i) && b > 0.0) {
+          const double toward = dq_null(i) > 0.0 ? primary(i) : -primary(i);
+          s_n = std::min(s_n, std::max(0.0, (max_step_(i) - toward) / b));
+        }
+      }
+      dq = s * primary + s_n * dq_null;
+      r.dq_null = s_n * dq_null;
       r.velocity_scale = s;
+      r.null_scale = s_n;
       // Position limits: stop the joints that would cross and re-solve without them.
       bool crossed = false;
       for (int i = 0; i < dof; ++i) {
