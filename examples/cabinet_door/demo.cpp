@@ -20,17 +20,6 @@ namespace {
 constexpr double nan = std::numeric_limits<double>::quiet_NaN();
 constexpr double inf = std::numeric_limits<double>::infinity();
 
-fs::Isometry3 start_pose(const sim::VisionEstimate& v) {
-  // In front of and below the estimated latch, palm toward the face, fixed finger up.
-  fs::Isometry3 T = fs::Isometry3::Identity();
-  const fs::Vector3 into = fs::Vector3(v.into_face.x(), v.into_face.y(), 0.0).normalized();
-  T.linear().col(2) = into;
-  T.linear().col(0) = fs::Vector3::UnitZ();
-  T.linear().col(1) = into.cross(fs::Vector3::UnitZ());
-  T.translation() = v.latch - 0.25 * into - 0.05 * fs::Vector3::UnitZ();
-  return T;
-}
-
 double centre_error(const Eigen::Vector2d& c, const Eigen::Vector2d& truth) {
   return (c - truth).norm();
 }
@@ -50,7 +39,8 @@ TrialResult run_trial(const TrialOptions& options) {
   r.true_hinge = Eigen::Vector2d(cabinet.hinge().x(), cabinet.hinge().y());
 
   rig_config.hand_mass = 1.2 * rng.uniform(0.95, 1.05);  // truth; the controller uses 1.2 kg
-  auto rig_made = sim::DoorRig::make(rig_config, start_pose(r.vision), rng.fork());
+  auto rig_made = sim::DoorRig::make(
+      rig_config, sim::task_start_pose(r.vision.latch, r.vision.into_face, {}), rng.fork());
   if (!rig_made) {
     r.stop_step = "setup";
     r.reason = rig_made.error().message;

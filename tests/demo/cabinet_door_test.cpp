@@ -29,9 +29,10 @@ const door_demo::MonteCarlo& result() {
 
 }  // namespace
 
-// The task's goal is 95 %; the simulated arm reaches about 65 % (200 trials: 64 %; the rest stop
-// safely, mostly the arm not following the arc in step 5 or the start pose out of reach). The
-// bound pins that figure: before the per-door placement no trial succeeded.
+// The task's goal is 95 %; the simulated arm reaches about 80 % (200 trials from seed 1: 81.5 %;
+// the rest stop safely: the start pose out of reach once the base is parked with its error, the
+// force limit early in the pull, the arm not following). The bound pins that figure: with the
+// placement blind to the start pose and the null-space step slowing the task it was 64 %.
 TEST_CASE("the door opens to 90 deg in most randomised cabinets", "[demo][cabinet]") {
   const auto& mc = result();
   REQUIRE(mc.trials == trials);
@@ -40,7 +41,7 @@ TEST_CASE("the door opens to 90 deg in most randomised cabinets", "[demo][cabine
     failures += "seed " + std::to_string(f.seed) + ", step " + f.step + ": " + f.reason + "\n";
   }
   INFO(failures);
-  CHECK(mc.success_rate >= 0.6);
+  CHECK(mc.success_rate >= 0.75);
 }
 
 TEST_CASE("a force over a step's limit stops the task in that cycle, with its reason",

@@ -114,6 +114,31 @@ inline VisionEstimate estimate_latch(const Cabinet& cabinet,
   return v;
 }
 
+/// \brief Where the door task starts (the demo's first command): the palm `back` [m] in front of
+/// the latch along the face normal and `drop` [m] below it, palm toward the face, fixed finger up.
+struct DoorStart {
+  double back = 0.25;  ///< palm centre's distance in front of the latch [m]
+  double drop = 0.05;  ///< palm centre's height below the latch [m]
+};
+
+/// \brief The palm pose `start` describes for a latch at `latch` and an inward face normal `into`
+/// (its vertical part is ignored).
+/// \param[in] latch the latch point, world [m]
+/// \param[in] into  inward face normal, world (not vertical)
+/// \param[in] start the offsets
+/// \return the palm pose, world [m]
+inline Isometry3 task_start_pose(const Vector3& latch,
+                                 const Vector3& into,
+                                 const DoorStart& start) {
+  const Vector3 in = Vector3(into.x(), into.y(), 0.0).normalized();
+  Isometry3 T = Isometry3::Identity();
+  T.linear().col(2) = in;
+  T.linear().col(0) = Vector3::UnitZ();
+  T.linear().col(1) = in.cross(Vector3::UnitZ());
+  T.translation() = latch - start.back * in - start.drop * Vector3::UnitZ();
+  return T;
+}
+
 /// \brief Fingertip sphere centres in the palm (end-effector) frame from the BH8 kinematics
 /// (robots/barrett_bh8.md): spread for fingers 1 and 2, the inner flexure for all three, the
 /// outer joint at a third of it; each centre is the tip frame moved back by the tip radius.
@@ -152,43 +177,47 @@ struct Placement {
 /// the wrist centre's distance from the shoulder is set by the elbow alone: between
 /// sqrt(l3^2 + l5^2 + 2 l3 l5 cos q4_max) (elbow at its limit) and l3 + l5 (straight), with
 /// l3 = |d3|, l5 = |d5| and q4_max the elbow limit; joints 1-3 and 5-7 then orient the arm and the
-/// hand. The path: fingertip 3 at the closed door `standoff` [m] in front of the latch and on the
-/// face, then on the door's arc from 0 to `open_angle` with the palm facing the door (as
-/// `DoorOpening` commands it), for the face direction the cabinet has. The wrist centre sits at a
-/// fixed point of the palm frame (it is on joint 7's axis), found from the chain.
-/// The search takes a 1 cm grid ahead of the shoulder (up to 1.2 m ahead, +-1.2 m across) and
-/// ranks the points by their smallest margin to either end of the shell, among the points
-/// where the door's swept sector (radius plus the free edge, 0 to `open_angle`) keeps `clear`
-/// from the shoulder's vertical line. Joint limits other than the elbow's are not part of the
-/// shell; instead the best candidates, in order, are run through `follows_door_path` (at most
-/// `max_tries`, skipping any within 15 cm of one that failed) and the first that the rig follows is
-/// returned (the best of the shell if none).
-/// \param[in] config     the rig's settings (palm offset, fingers)
+/// hand. The path: the task's start pose (`start`), fingertip 3 at the closed door `standoff` [m]
+/// in front of the latch and on the face, then on the door's arc from 0 to `open_angle` with the
+/// palm facing the door (as `DoorOpening` commands it), for the face direction the cabinet has. The
+/// wrist centre sits at a fixed point of the palm frame (it is on joint 7's axis), found from the
+/// chain. The search takes a 1 cm grid ahead of the shoulder (up to 1.2 m ahead, +-1.2 m across)
+/// and ranks the points by their smallest margin to either end of the shell, among the points where
+/// the door's swept sector (radius plus the free edge, 0 to `open_angle`) keeps `clear` from the
+/// shoulder's vertical line. Joint limits other than the elbow's are not part of the shell; instead
+/// the best candidates, in order, are run through `follows_door_path` (at most `max_tries`,
+/// skipping any within 15 cm of one that failed) and the first that the rig follows is returned
+/// (the best of the shell if none). \param[in] config     the rig's settings (palm offset, fingers)
 /// \param[in] cabinet    the door (radius, hinge side, face yaw, latch height, free edge)
 /// \param[in] open_angle the opening the path goes to [rad]
 /// \param[in] standoff   fingertip 3's distance from the face on the approach [m]
 /// \param[in] clear      distance kept between the shoulder and the door's swept sector [m]
 /// \param[in] max_tries  candidates checked with `follows_door_path`
+/// \param[in] start      where the task starts, relative to the latch
 /// \return the best latch point with its margin and clearance
 inline Placement dexterous_latch(const DoorRigConfig& config,
                                  const CabinetParams& cabinet,
                                  double open_angle,
                                  double standoff = 0.1,
                                  double clear = 0.05,
-                                 int max_tries = 30);
+                                 int max_tries = 30,
+                                 const DoorStart& start = {});
 
-/// \brief True when the rig, started `standoff` [m] in front of the closed door's latch with the
-/// palm facing it, follows the approach to the face and the door's arc to `open_angle` within
-/// 5 mm (the `dexterous_latch` check; no contact forces, the path is commanded directly).
+/// \brief True when the rig, built at the task's start pose (`start`), follows a straight line to
+/// fingertip 3 `standoff` [m] in front of the closed door's latch with the palm facing it, the
+/// approach to the face and the door's arc to `open_angle`, every cycle within 5 mm (the
+/// `dexterous_latch` check; no contact forces, the path is commanded directly).
 /// \param[in] config     the rig's settings
 /// \param[in] cabinet    the door, placed
 /// \param[in] open_angle the opening the path goes to [rad]
-/// \param[in] standoff   fingertip 3's start distance from the face [m]
+/// \param[in] standoff   fingertip 3's distance from the face before the approach [m]
+/// \param[in] start      where the rig starts, relative to the latch
 /// \return true when every cycle was followed
 inline bool follows_door_path(const DoorRigConfig& config,
                               const CabinetParams& cabinet,
                               double open_angle,
-                              double standoff);
+                              double standoff,
+                              const DoorStart& start = {});
 
 /// \brief The simulated robot (see the file comment).
 class DoorRig {
@@ -231,6 +260,9 @@ class DoorRig {
     }
     std::partial_sort(seeds.begin(), seeds.begin() + 10, seeds.end(),
                       [](const auto& a, const auto& b) { return a.first < b.first; });
+    // Of the seeds that converge, the configuration farthest from the joint limits (the smallest
+    // distance to a limit as a fraction of the joint's range): the arm then has room on the path.
+    double best = -1.0;
     for (int j = 0; j < 10; ++j) {
       JointVector q = seeds[static_cast<std::size_t>(j)].second;
       for (int i = 0; i < 200; ++i) {
@@ -242,11 +274,22 @@ class DoorRig {
         q += 0.7 * st.dq;
       }
       (void)s.update(q);
-      if (ik->pose_error(s, T_base).norm() <= 1e-4) {
+      if (ik->pose_error(s, T_base).norm() > 1e-4) {
+        continue;
+      }
+      double room = std::numeric_limits<double>::infinity();
+      for (int i = 0; i < DoorArm::dof; ++i) {
+        const auto& l = DoorArm::RobotType::limits[static_cast<std::size_t>(i)];
+        room = std::min(room, std::min(q(i) - l.lower, l.upper - q(i)) / (l.upper - l.lower));
+      }
+      if (room > best) {
+        best = room;
         r.q_ = q;
         r.state_ = s;
-        return r;
       }
+    }
+    if (best >= 0.0) {
+      return r;
     }
     return make_error(Errc::not_converged, "door rig: the arm cannot reach the start pose");
   }
@@ -403,7 +446,8 @@ class DoorRig {
 inline bool follows_door_path(const DoorRigConfig& config,
                               const CabinetParams& cabinet,
                               double open_angle,
-                              double standoff) {
+                              double standoff,
+                              const DoorStart& start) {
   const Cabinet door(cabinet);
   const Vector3 into = door.into_face();
   const Vector3 t0 = door.hinge_to_latch();
@@ -421,22 +465,36 @@ inline bool follows_door_path(const DoorRigConfig& config,
     T.translation() = tip - T.linear() * tip3;
     return T;
   };
-  auto rig = DoorRig::make(config, pose(0.0, standoff), 0);
+  const Isometry3 T_start = task_start_pose(cabinet.latch, into, start);
+  auto rig = DoorRig::make(config, T_start, 0);
   if (!rig) {
     return false;
   }
   const double dt = config.cycle_period;
   const double speed = 0.1;  // [m/s], faster than the task: the joints' path is what matters
-  int n = static_cast<int>(std::ceil(standoff / (speed * dt)));
+  const auto followed = [&](const Isometry3& T) {
+    rig->follow(T);
+    return !rig->ik_failed() && (rig->T_world_ee().translation() - T.translation()).norm() <= 0.005;
+  };
+  // The start and the stand-off pose share the palm's orientation: a straight line between them.
+  const Isometry3 T_stand = pose(0.0, standoff);
+  const Vector3 move = T_stand.translation() - T_start.translation();
+  int n = static_cast<int>(std::ceil(move.norm() / (speed * dt)));
+  for (int k = 1; k <= n; ++k) {
+    Isometry3 T = T_stand;
+    T.translation() = T_start.translation() + (static_cast<double>(k) / n) * move;
+    if (!followed(T)) {
+      return false;
+    }
+  }
+  n = static_cast<int>(std::ceil(standoff / (speed * dt)));
   for (int k = 1; k <= n + 20; ++k) {
     const double back = standoff * std::max(0.0, 1.0 - static_cast<double>(k) / n);
     rig->follow(pose(0.0, back));
   }
   n = static_cast<int>(std::ceil(open_angle * cabinet.radius / (speed * dt)));
   for (int k = 0; k <= n + 20; ++k) {
-    const Isometry3 T = pose(open_angle * std::min(1.0, static_cast<double>(k) / n), 0.0);
-    rig->follow(T);
-    if (rig->ik_failed() || (rig->T_world_ee().translation() - T.translation()).norm() > 0.005) {
+    if (!followed(pose(open_angle * std::min(1.0, static_cast<double>(k) / n), 0.0))) {
       return false;
     }
   }
@@ -448,7 +506,8 @@ inline Placement dexterous_latch(const DoorRigConfig& config,
                                  double open_angle,
                                  double standoff,
                                  double clear,
-                                 int max_tries) {
+                                 int max_tries,
+                                 const DoorStart& start) {
   using Robot = SchunkLwa3Forward;
   const double l3 = std::abs(Robot::links[2].d);
   const double l5 = std::abs(Robot::links[4].d);
@@ -477,6 +536,7 @@ inline Placement dexterous_latch(const DoorRigConfig& config,
     T.translation() = tip - T.linear() * tip3;
     return Vector3(T * wrist_tool);
   };
+  rel.push_back(task_start_pose(Vector3::Zero(), into0, start) * wrist_tool);
   rel.push_back(palm_at(-(standoff + config.tip_radius) * into0, into0));
   const int n_arc = 46;
   for (int k = 0; k < n_arc; ++k) {
@@ -543,7 +603,7 @@ inline Placement dexterous_latch(const DoorRigConfig& config,
     ++tried;
     CabinetParams c = cabinet;
     c.latch = p.latch;
-    if (follows_door_path(config, c, open_angle, standoff)) {
+    if (follows_door_path(config, c, open_angle, standoff, start)) {
       return p;
     }
     failed.push_back(p.latch);
