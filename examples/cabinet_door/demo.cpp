@@ -127,7 +127,8 @@ TrialResult run_trial(const TrialOptions& options) {
     }
     prev_step = k;
     if (options.log) {
-      r.log.push_back({t, k, status.force, true_force, cabinet.angle()});
+      r.log.push_back({t, k, status.force, true_force, cabinet.angle(),
+                       rig.T_world_ee().translation(), command.translation()});
     }
     if (status.tare_request) {
       tare_sum += sample.value - wrist.internal(state, payload);

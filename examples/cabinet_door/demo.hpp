@@ -33,11 +33,13 @@ struct TrialOptions {
 
 /// One logged cycle.
 struct LogRow {
-  double t = 0.0;           ///< [s]
-  int step = 0;             ///< 0..4
-  double force = 0.0;       ///< measured force norm [N]
-  double true_force = 0.0;  ///< true contact force norm [N]
-  double door_angle = 0.0;  ///< true door angle [rad]
+  double t = 0.0;                                     ///< [s]
+  int step = 0;                                       ///< 0..4
+  double force = 0.0;                                 ///< measured force norm [N]
+  double true_force = 0.0;                            ///< true contact force norm [N]
+  double door_angle = 0.0;                            ///< true door angle [rad]
+  Eigen::Vector3d palm = Eigen::Vector3d::Zero();     ///< true palm position, world [m]
+  Eigen::Vector3d command = Eigen::Vector3d::Zero();  ///< commanded palm position, world [m]
 };
 
 /// One trial's outcome against the truth.

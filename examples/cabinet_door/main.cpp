@@ -221,10 +221,14 @@ bool write_csv(const door_demo::TrialResult& r, const std::string& dir) {
   if (!log || !arc) {
     return false;
   }
-  log << "t_s,step,force_n,true_force_n,door_angle_rad\n";
+  log << "t_s,step,force_n,true_force_n,door_angle_rad,palm_x_m,palm_y_m,palm_z_m,command_x_m,"
+         "command_y_m,command_z_m\n";
   for (const auto& l : r.log) {
-    log << l.t << ',' << l.step + 1 << ',' << l.force << ',' << l.true_force << ',' << l.door_angle
-        << '\n';
+    log << l.t << ',' << l.step + 1 << ',' << l.force << ',' << l.true_force << ',' << l.door_angle;
+    for (const auto* p : {&l.palm, &l.command}) {
+      log << ',' << p->x() << ',' << p->y() << ',' << p->z();
+    }
+    log << '\n';
   }
   arc << "x_m,y_m\n";
   for (const auto& p : r.arc) {

@@ -1,6 +1,7 @@
 // The cabinet-door task (forcesense/tasks/door_opening.hpp): settings checked at setup, the safe
 // stop with its reason (sensor fault, force limit, the arm not following, the face not found),
 // the tare hand-shake, and the pull's hinge fit on a synthetic arc.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -169,4 +170,40 @@ TEST_CASE("door opening stops when the arm does not follow the command", "[tasks
   REQUIRE(out.status.stopped);
   CHECK(std::string(out.status.reason).find("does not follow") != std::string::npos);
   CHECK(out.status.step == fs::DoorStep::vision);
+}
+
+TEST_CASE("the approach waits for an arm that falls behind its command", "[tasks][door]") {
+  Fixture fx;
+  auto task = *Task::make(fx.rig.wrist(), fx.config, fx.vision);
+  fs::DoorOutput out;
+  int cycles = 0;
+  do {
+    out = fx.cycle(task, fs::Vector6::Zero());
+  } while (!out.status.tare_request && !out.status.stopped && ++cycles < 20000);
+  REQUIRE(out.status.tare_request);
+  task.tare_done();
+  for (int i = 0; i < 100; ++i) {
+    out = fx.cycle(task, fs::Vector6::Zero());
+  }
+  REQUIRE_FALSE(out.status.stopped);
+  REQUIRE(out.status.step == fs::DoorStep::touch);
+  // The arm is held where it is for 2 s: 40 mm of approach at 10 mm/s if the command ran on.
+  const fs::Vector3 held = fx.rig.T_world_ee().translation();
+  double lead = 0.0;
+  for (int i = 0; i < 1000 && !out.status.stopped; ++i) {
+    fs::Isolated<fs::Vector6> iso;
+    iso.value.setZero();
+    out = task.step(iso, fx.state, fx.t);
+    fx.t += fx.config.cycle_period;
+    lead = std::max(lead, (out.T_world_ee.translation() - held).norm());
+  }
+  CHECK_FALSE(out.status.stopped);
+  CHECK(lead <= fx.config.approach_lead + fx.config.approach_speed * fx.config.cycle_period);
+  // Released, the arm catches up and the approach goes on.
+  fx.command = out.T_world_ee;
+  for (int i = 0; i < 200; ++i) {
+    out = fx.cycle(task, fs::Vector6::Zero());
+  }
+  CHECK_FALSE(out.status.stopped);
+  CHECK((out.T_world_ee.translation() - held).norm() > 0.002);
 }

@@ -139,6 +139,9 @@ struct DoorConfig {
   double free_speed = 0.05;      ///< free-motion speed (step 1) [m/s]
   double free_turn_rate = 0.5;   ///< free-motion turn rate (step 1) [rad/s]
   double approach_speed = 0.01;  ///< approach speed along the palm normal (step 2) [m/s]
+  /// The approach (step 2) waits while the measured tool is this far behind the command, so an
+  /// arm held up on the way never runs into the face at its catching-up speed [m]
+  double approach_lead = 0.001;
   double pull_speed = 0.02;      ///< pull speed (step 4) [m/s]
   double open_speed = 0.03;      ///< speed along the arc (step 5) [m/s]
   double start_below = 0.01;     ///< thesis: 10 mm below the latch (the vision bound is added) [m]
@@ -234,16 +237,16 @@ class DoorOpening {
     const DoorConfig& c = config;
     const auto pos = [](double v) { return std::isfinite(v) && v > 0.0; };
     for (const double v :
-         {c.cycle_period,       c.contact_level,     c.touch_force,       c.normal_force,
-          c.align_gain,         c.align_tolerance,   c.align_time,        c.force_tolerance,
-          c.force_gain,         c.free_speed,        c.free_turn_rate,    c.approach_speed,
-          c.pull_speed,         c.open_speed,        c.start_below,       c.start_back,
-          c.settle_time,        c.max_approach,      c.tracking_limit,    c.step_timeout,
-          c.tip_radius,         c.arc_spacing,       c.direction_sd,      c.hinge_sd_limit,
-          c.min_side_sigmas,    c.min_pull_angle,    c.min_pull_distance, c.max_pull_angle,
-          c.open_angle,         latch.contact_force, latch.lift_force,    latch.hold_time,
-          latch.hold_tolerance, latch.max_travel,    latch.slide_speed,   latch.ajar_force,
-          latch.release_angle}) {
+         {c.cycle_period,   c.contact_level,      c.touch_force,       c.normal_force,
+          c.align_gain,     c.align_tolerance,    c.align_time,        c.force_tolerance,
+          c.force_gain,     c.free_speed,         c.free_turn_rate,    c.approach_speed,
+          c.approach_lead,  c.pull_speed,         c.open_speed,        c.start_below,
+          c.start_back,     c.settle_time,        c.max_approach,      c.tracking_limit,
+          c.step_timeout,   c.tip_radius,         c.arc_spacing,       c.direction_sd,
+          c.hinge_sd_limit, c.min_side_sigmas,    c.min_pull_angle,    c.min_pull_distance,
+          c.max_pull_angle, c.open_angle,         latch.contact_force, latch.lift_force,
+          latch.hold_time,  latch.hold_tolerance, latch.max_travel,    latch.slide_speed,
+          latch.ajar_force, latch.release_angle}) {
       if (!pos(v)) {
         return bad("every limit, gain, speed, distance and time must be finite and > 0");
       }
@@ -538,7 +541,9 @@ class DoorOpening {
       if ((T_cmd_.translation() - p_start_).norm() > c_.max_approach) {
         return "the door face was not found within the approach travel";
       }
-      T_cmd_.translation() += c_.approach_speed * c_.cycle_period * z;
+      if ((T_cmd_.translation() - T_w_ee.translation()).norm() <= c_.approach_lead) {
+        T_cmd_.translation() += c_.approach_speed * c_.cycle_period * z;
+      }
       return nullptr;
     }
     // Align: null the moment about the vertical axis, keep the normal force.
