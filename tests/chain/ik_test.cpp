@@ -231,6 +231,21 @@ TEST_CASE("the null-space term leaves the primary task unchanged", "[chain][ik]"
   CHECK(tested > 50);
 }
 
+namespace {
+
+// The LWA3 with shoulder, elbow and wrist bent, away from singularities and limits.
+fs::ChainState<Lwa3> bent_lwa3() {
+  Lwa3::JointVector q = Lwa3::JointVector::Zero();
+  q(1) = 0.6;
+  q(3) = 1.0;
+  q(5) = 0.7;
+  fs::ChainState<Lwa3> state;
+  (void)state.update(q);
+  return state;
+}
+
+}  // namespace
+
 TEST_CASE("velocity limits scale the whole step and keep its Cartesian direction", "[chain][ik]") {
   fs::IkOptions fast;
   fast.cycle_period = 100.0;
@@ -241,12 +256,8 @@ TEST_CASE("velocity limits scale the whole step and keep its Cartesian direction
   auto ik_slow = fs::DifferentialIk<Lwa3>::make(slow);
   REQUIRE(ik_fast.has_value());
   REQUIRE(ik_slow.has_value());
-  Lwa3::JointVector q = Lwa3::JointVector::Zero();
-  q(1) = 0.6;
-  q(3) = 1.0;
-  q(5) = 0.7;
-  fs::ChainState<Lwa3> state;
-  REQUIRE(state.update(q));
+  const fs::ChainState<Lwa3> state = bent_lwa3();
+  REQUIRE(state.valid());
   fs::Vector6 dx;
   dx << 0.03, -0.02, 0.05, 0.1, 0.0, -0.2;
   const auto a = ik_fast->solve(state, dx, fs::IkMode::pose);
@@ -278,12 +289,8 @@ TEST_CASE("velocity limits cut the null-space step first and never slow the task
   auto ik_centred = fs::DifferentialIk<Lwa3>::make(centred);
   REQUIRE(ik_plain.has_value());
   REQUIRE(ik_centred.has_value());
-  Lwa3::JointVector q = Lwa3::JointVector::Zero();
-  q(1) = 0.6;
-  q(3) = 1.0;
-  q(5) = 0.7;
-  fs::ChainState<Lwa3> state;
-  REQUIRE(state.update(q));
+  const fs::ChainState<Lwa3> state = bent_lwa3();
+  REQUIRE(state.valid());
   Lwa3::Jacobian J;
   REQUIRE(fs::jacobian(state, Lwa3::tool, fs::Vector3::Zero(), J));
   const double limit = fs::robots::SchunkLwa3::limits[0].velocity * plain.cycle_period;

@@ -46,6 +46,16 @@ struct Fixture {
   double t = 0.0;
 
   // One cycle with the given external wrench (sensor frame); the arm follows the last command.
+  // Cycles without contact until the task asks for the tare (or stops, or 20000 cycles pass).
+  fs::DoorOutput run_to_tare(Task& task) {
+    fs::DoorOutput out;
+    int cycles = 0;
+    do {
+      out = cycle(task, fs::Vector6::Zero());
+    } while (!out.status.tare_request && !out.status.stopped && ++cycles < 20000);
+    return out;
+  }
+
   fs::DoorOutput cycle(Task& task, const fs::Vector6& wrench) {
     rig.follow(command);
     (void)state.update(rig.q());
@@ -85,11 +95,7 @@ TEST_CASE("door opening moves to the pose in front of the latch, then asks for a
           "[tasks][door]") {
   Fixture fx;
   auto task = *Task::make(fx.rig.wrist(), fx.config, fx.vision);
-  fs::DoorOutput out;
-  int cycles = 0;
-  do {
-    out = fx.cycle(task, fs::Vector6::Zero());
-  } while (!out.status.tare_request && !out.status.stopped && ++cycles < 20000);
+  fs::DoorOutput out = fx.run_to_tare(task);
   REQUIRE_FALSE(out.status.stopped);
   CHECK(out.status.step == fs::DoorStep::touch);
   // Fixed fingertip 50 mm (plus its radius) back from the estimated face, below the latch by
@@ -175,11 +181,7 @@ TEST_CASE("door opening stops when the arm does not follow the command", "[tasks
 TEST_CASE("the approach waits for an arm that falls behind its command", "[tasks][door]") {
   Fixture fx;
   auto task = *Task::make(fx.rig.wrist(), fx.config, fx.vision);
-  fs::DoorOutput out;
-  int cycles = 0;
-  do {
-    out = fx.cycle(task, fs::Vector6::Zero());
-  } while (!out.status.tare_request && !out.status.stopped && ++cycles < 20000);
+  fs::DoorOutput out = fx.run_to_tare(task);
   REQUIRE(out.status.tare_request);
   task.tare_done();
   for (int i = 0; i < 100; ++i) {
