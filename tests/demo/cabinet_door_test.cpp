@@ -29,10 +29,11 @@ const door_demo::MonteCarlo& result() {
 
 }  // namespace
 
-// The task's goal is 95 %; the simulated arm reaches about 80 % (200 trials from seed 1: 81.5 %;
+// The task's goal is 95 %; the simulated arm reaches about 85 % (200 trials from seed 1: 86.5 %;
 // the rest stop safely: the start pose out of reach once the base is parked with its error, the
-// force limit early in the pull, the arm not following). The bound pins that figure: with the
-// placement blind to the start pose and the null-space step slowing the task it was 64 %.
+// arm not following the arc). The bound pins that figure: with the placement blind to the start
+// pose, the null-space step slowing the task and the lift dropped on an early hinge fit it was
+// 64 %.
 TEST_CASE("the door opens to 90 deg in most randomised cabinets", "[demo][cabinet]") {
   const auto& mc = result();
   REQUIRE(mc.trials == trials);
@@ -41,7 +42,7 @@ TEST_CASE("the door opens to 90 deg in most randomised cabinets", "[demo][cabine
     failures += "seed " + std::to_string(f.seed) + ", step " + f.step + ": " + f.reason + "\n";
   }
   INFO(failures);
-  CHECK(mc.success_rate >= 0.75);
+  CHECK(mc.success_rate >= 0.8);
 }
 
 TEST_CASE("a force over a step's limit stops the task in that cycle, with its reason",
@@ -82,4 +83,19 @@ TEST_CASE("the same seed gives the same trial", "[demo][cabinet]") {
   CHECK(a.sim_time == b.sim_time);
   CHECK(a.hinge_error == b.hinge_error);
   CHECK(a.cabinet.latch == b.cabinet.latch);
+}
+
+TEST_CASE("a stiff latch is kept lifted until the hinge fit can tell the door is past the catch",
+          "[demo][cabinet]") {
+  // Seed 7: a 10 N latch under the 13.3 N lift. An early fit of the first millimetres of arc
+  // read the door as 3 deg open at 0.8 deg; the lift dropped to 1 lbf, the catch took the door
+  // back and the pull ran into the 4 lbf limit.
+  door_demo::TrialOptions o;
+  o.seed = 7;
+  const auto r = door_demo::run_trial(o);
+  INFO(r.stop_step << ": " << r.reason);
+  REQUIRE(r.cabinet.latch_force > forcesense::units::from_lbf(2.2));
+  CHECK(r.success);
+  CHECK(r.status.max_force[static_cast<std::size_t>(forcesense::DoorStep::pull_ajar)] <
+        forcesense::units::from_lbf(4.0));
 }

@@ -110,7 +110,9 @@ struct LiftRelease {
   double hold_tolerance = units::from_lbf(0.4);  ///< |force - lift_force| counted as held [N]
   double max_travel = 0.09;   ///< slide travel after which the latch counts as not found [m]
   double slide_speed = 0.01;  ///< speed up the face [m/s]
-  /// Lifting force kept once the door is ajar past `release_angle` (the catch is cleared) [N]
+  /// Lifting force kept once the door is ajar past `release_angle` (the catch is cleared), the
+  /// angle measured about a hinge fit whose centre sd is within `DoorConfig::hinge_sd_limit`: an
+  /// early fit on a short arc can read the door as open while the catch still holds it [N]
   double ajar_force = units::from_lbf(1.0);
   double release_angle = units::from_deg(3.0);  ///< see `ajar_force` [rad]
 };
@@ -635,7 +637,10 @@ class DoorOpening {
   }
 
   [[nodiscard]] double held_force() const noexcept {
-    return status_.findings.angle > latch_.release_angle ? latch_.ajar_force : latch_.lift_force;
+    const DoorFindings& f = status_.findings;
+    const bool cleared =
+        f.hinge_found && f.hinge_sd <= c_.hinge_sd_limit && f.angle > latch_.release_angle;
+    return cleared ? latch_.ajar_force : latch_.lift_force;
   }
 
   const char* run_pull(const Isometry3& T_w_ee, double stamp) noexcept {
