@@ -29,11 +29,11 @@ const door_demo::MonteCarlo& result() {
 
 }  // namespace
 
-// The task's goal is 95 %; the simulated arm reaches about 85 % (200 trials from seed 1: 86.5 %;
+// The task's goal is 95 %; the simulated arm reaches about 88 % (200 trials from seed 1: 88.5 %;
 // the rest stop safely: the start pose out of reach once the base is parked with its error, the
 // arm not following the arc). The bound pins that figure: with the placement blind to the start
-// pose, the null-space step slowing the task and the lift dropped on an early hinge fit it was
-// 64 %.
+// pose, the null-space step slowing the task, the lift dropped on an early hinge fit and the
+// handle pushing the finger off the face it was 64 %.
 TEST_CASE("the door opens to 90 deg in most randomised cabinets", "[demo][cabinet]") {
   const auto& mc = result();
   REQUIRE(mc.trials == trials);

@@ -95,6 +95,29 @@ TEST_CASE("the door stays latched until the release is lifted by its force, then
   CHECK(pull <= p.hinge_friction * 1.05);
 }
 
+TEST_CASE("the handle's lip holds the fixed finger back but never pushes it off the face",
+          "[sim][cabinet]") {
+  sim::CabinetParams p;
+  sim::Cabinet cab(p);
+  const fs::Vector3 into = cab.into_face();
+  // Hooked under the release 25 mm off the face (the tab is 30 mm deep), then moved 10 mm in:
+  // still off the face (tip radius 12 mm), and the lip adds no force.
+  fs::Vector3 tip = p.latch - 0.025 * into - tip_r * fs::Vector3::UnitZ();
+  std::array<fs::Vector3, 3> f;
+  cab.step(only_tip3(tip), tip_r, f);
+  REQUIRE(cab.hooked());
+  tip += 0.01 * into;
+  cab.step(only_tip3(tip), tip_r, f);
+  REQUIRE(cab.hooked());
+  CHECK(f[2].dot(into) == 0.0);
+  // Pulled 4 mm back out from where it went in: the lip holds it with the grip spring.
+  tip -= 0.004 * into;
+  cab.step(only_tip3(tip), tip_r, f);
+  REQUIRE(cab.hooked());
+  CHECK_THAT(f[2].dot(into), WithinRel(p.grip_stiffness * 0.004, 1e-6));
+  CHECK(cab.angle() == 0.0);  // latched
+}
+
 TEST_CASE("the door stays where it is put: a torque below the hinge friction does not turn it",
           "[sim][cabinet]") {
   sim::CabinetParams p;

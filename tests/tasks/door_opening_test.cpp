@@ -209,3 +209,28 @@ TEST_CASE("the approach waits for an arm that falls behind its command", "[tasks
   CHECK_FALSE(out.status.stopped);
   CHECK((out.T_world_ee.translation() - held).norm() > 0.002);
 }
+
+TEST_CASE("the alignment turns the hand no faster than the free turn rate", "[tasks][door]") {
+  Fixture fx;
+  auto task = *Task::make(fx.rig.wrist(), fx.config, fx.vision);
+  fs::DoorOutput out = fx.run_to_tare(task);
+  REQUIRE(out.status.tare_request);
+  task.tare_done();
+  // The face is felt (3 N back along the palm normal, the sensor's z) with a 2 N m moment about
+  // the vertical (the sensor's y): the gain alone would turn 15 mrad in one cycle.
+  fs::Vector6 w = fs::Vector6::Zero();
+  w(2) = -3.0;
+  w(4) = 2.0;
+  REQUIRE(fx.config.align_gain * 2.0 > 10.0 * fx.config.free_turn_rate * fx.config.cycle_period);
+  out = fx.cycle(task, fs::Vector6::Zero());
+  double largest = 0.0;
+  for (int i = 0; i < 50 && !out.status.stopped; ++i) {
+    const fs::Matrix3 before = out.T_world_ee.linear();
+    out = fx.cycle(task, w);
+    largest =
+        std::max(largest, Eigen::AngleAxisd(out.T_world_ee.linear() * before.transpose()).angle());
+  }
+  CHECK_FALSE(out.status.stopped);
+  CHECK(largest > 0.0);
+  CHECK(largest <= fx.config.free_turn_rate * fx.config.cycle_period * (1.0 + 1e-9));
+}

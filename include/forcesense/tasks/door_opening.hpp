@@ -552,7 +552,8 @@ class DoorOpening {
     // Turn about the fingertips' centroid, so that the tips roll on the face instead of sliding
     // sideways (their friction would otherwise hold a moment that mimics alignment).
     const double nz = n_.z();
-    yaw(c_.align_gain * nz, tip_centroid());
+    const double max_turn = c_.free_turn_rate * c_.cycle_period;
+    yaw(std::clamp(c_.align_gain * nz, -max_turn, max_turn), tip_centroid());
     regulate(z, -c_.normal_force);
     const bool held = std::abs(nz) < c_.align_tolerance &&
                       std::abs(palm_pressure() - c_.normal_force) < c_.force_tolerance;

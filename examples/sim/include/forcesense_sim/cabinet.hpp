@@ -14,7 +14,9 @@
 ///     once that force passes `latch_force` (then against a soft spring), and the latch is
 ///     released while the tab is up by `latch_travel`;
 ///   - while the fixed finger's tip is under the tab it hooks the handle: a horizontal spring of
-///     `grip_stiffness` ties it to the door (the handle's lip; the hand can pull the door);
+///     `grip_stiffness` ties it to the door (the handle's lip; the hand can pull the door). The
+///     lip is the handle's outer edge: toward the face the finger moves freely (the anchor
+///     follows it in), so the lip holds the finger back and never pushes it off the face;
 ///   - the door stays where it is put: it turns only when the torque the contacts put on it
 ///     passes `hinge_friction`, and only when the latch is released or it is already past the
 ///     catch; it cannot close past 0.
@@ -189,6 +191,7 @@ class Cabinet {
           hook_ = Eigen::Vector2d(u, w);
           hooked_ = true;
         }
+        hook_.y() = std::min(hook_.y(), w);
         const Eigen::Vector2d e = Eigen::Vector2d(u, w) - hook_;
         force[2] -= p_.grip_stiffness * (e.x() * t_now + e.y() * n_now);
         torque += p_.grip_stiffness * e.y() * hook_.x();
