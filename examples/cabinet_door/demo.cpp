@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <span>
+#include <string>
 
 #include <forcesense/isolation/external.hpp>
 #include <forcesense/world/fitting.hpp>
@@ -33,17 +34,30 @@ TrialResult run_trial(const TrialOptions& options) {
   sim::DoorRigConfig rig_config;
   // Null-space centring keeps the 7-DOF arm's redundancy away from its joint limits on the arc.
   rig_config.centring_gain = options.centring_gain;
-  r.cabinet = sim::random_cabinet_in_reach(rng, rig_config, fs::units::from_deg(90.0));
+  const sim::CabinetParams door = sim::random_cabinet(rng);
+  const sim::Placement placement =
+      sim::dexterous_latch(rig_config, door, fs::units::from_deg(90.0));
+  // The operator parks the base for the door (with its error); when the arm cannot reach the
+  // start pose the camera gives, before any contact, the base is parked again.
+  fs::Expected<sim::DoorRig> rig_made =
+      fs::make_error(fs::Errc::not_converged, "door rig: not built");
+  for (r.parkings = 1; r.parkings <= options.max_parkings; ++r.parkings) {
+    r.cabinet = sim::parked(door, placement, rng, options.parking_error);
+    const sim::Cabinet placed(r.cabinet);
+    r.vision = sim::estimate_latch(placed, rng, options.vision_position, options.vision_angle);
+    rig_config.hand_mass = 1.2 * rng.uniform(0.95, 1.05);  // truth; the controller uses 1.2 kg
+    rig_made = sim::DoorRig::make(
+        rig_config, sim::task_start_pose(r.vision.latch, r.vision.into_face, {}), rng.fork());
+    if (rig_made) {
+      break;
+    }
+  }
   sim::Cabinet cabinet(r.cabinet);
-  r.vision = sim::estimate_latch(cabinet, rng, options.vision_position, options.vision_angle);
   r.true_hinge = Eigen::Vector2d(cabinet.hinge().x(), cabinet.hinge().y());
-
-  rig_config.hand_mass = 1.2 * rng.uniform(0.95, 1.05);  // truth; the controller uses 1.2 kg
-  auto rig_made = sim::DoorRig::make(
-      rig_config, sim::task_start_pose(r.vision.latch, r.vision.into_face, {}), rng.fork());
   if (!rig_made) {
+    r.parkings = options.max_parkings;
     r.stop_step = "setup";
-    r.reason = rig_made.error().message;
+    r.reason = rig_made.error().message + " after " + std::to_string(r.parkings) + " parkings";
     return r;
   }
   sim::DoorRig& rig = *rig_made;
@@ -219,6 +233,7 @@ MonteCarlo run_monte_carlo(std::uint64_t seed,
       final_hinge.push_back(r.hinge_error);
     }
     side_ok += r.side_correct ? 1 : 0;
+    mc.reparked += r.parkings > 1 ? 1 : 0;
     for (const double m : r.status.max_force) {
       mc.max_force = std::max(mc.max_force, m);
     }

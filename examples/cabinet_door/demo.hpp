@@ -27,6 +27,9 @@ struct TrialOptions {
   double max_time = 120.0;                ///< simulated time limit [s]
   bool log = false;                       ///< keep the per-cycle log (CSV, plots)
   double centring_gain = 0.02;            ///< the rig IK's null-space centring, per step
+  double parking_error = 0.02;  ///< bound of the base's parking error per horizontal axis [m]
+  /// Parkings tried: the base is parked again while the start pose is out of the arm's reach
+  int max_parkings = 3;
   std::vector<forcesense::sim::Fault> faults;  ///< injected on the F/T samples (wrench_faults.hpp)
   std::vector<forcesense::sim::Push> pushes;   ///< true contact pushes on the hand
 };
@@ -48,6 +51,7 @@ struct TrialResult {
   forcesense::sim::CabinetParams cabinet;
   forcesense::sim::VisionEstimate vision;
   bool success = false;            ///< door open to 90° without a stop
+  int parkings = 1;                ///< parkings until the start pose was in reach
   std::string stop_step;           ///< the step that stopped (empty on success)
   std::string reason;              ///< why ("" on success), with what the sample checks found
   forcesense::DoorStatus status;   ///< the task's last status (findings, forces, times)
@@ -90,6 +94,7 @@ struct MonteCarlo {
   double max_true_force = 0.0;  ///< largest true contact force [N]
   double max_overshoot = 0.0;   ///< largest measured force above its step's limit [N]
   double side_correct_rate = 0.0;
+  int reparked = 0;      ///< trials whose base was parked more than once
   double seconds = 0.0;  ///< wall time [s]
 
   struct Failure {

@@ -132,6 +132,7 @@ std::string single_json(const door_demo::TrialResult& r) {
   step_json(j, r);
   j.key("summary").begin_object();
   j.key("success").value(r.success);
+  j.key("parkings").value(r.parkings);
   j.key("stop_step").value(r.stop_step);
   j.key("reason").value(r.reason);
   double mf = 0.0;
@@ -168,6 +169,7 @@ std::string mc_json(const door_demo::MonteCarlo& mc) {
   j.key("final_hinge_error_m").begin_object().key("median").value(mc.final_hinge_median);
   j.key("p95").value(mc.final_hinge_p95).end_object();
   j.key("side_correct_rate").value(mc.side_correct_rate);
+  j.key("reparked").value(mc.reparked);
   j.key("max_force_n").value(mc.max_force);
   j.key("max_true_force_n").value(mc.max_true_force);
   j.key("limit_n").value(lbf4);
@@ -189,8 +191,9 @@ void text_report(const door_demo::TrialResult& r) {
       static_cast<unsigned long long>(r.seed), r.cabinet.radius,
       r.cabinet.hinge_left ? "left" : "right", r.cabinet.latch.x(), r.cabinet.latch.y(),
       r.cabinet.latch.z(), r.cabinet.latch_force);
-  std::printf("vision error %.1f mm, %.2f deg\n", 1e3 * r.vision.position_error,
-              fs::units::to_deg(r.vision.angle_error));
+  std::printf("vision error %.1f mm, %.2f deg; base parked %d time%s\n",
+              1e3 * r.vision.position_error, fs::units::to_deg(r.vision.angle_error), r.parkings,
+              r.parkings == 1 ? "" : "s");
   const auto& f = r.status.findings;
   for (std::size_t k = 0; k < fs::door_step_count; ++k) {
     std::printf("  step %zu %-11s max force %6.2f N (limit %.2f)  time %6.2f s\n", k + 1,
@@ -351,10 +354,10 @@ int main(int argc, char** argv) {
       std::printf(
           "%d trials: success %.1f %%; hinge error (prior fit, end of step 4) median %.1f mm, p95 "
           "%.1f mm; free Hyper fit on the same arcs median %.1f mm, p95 %.1f mm; largest force "
-          "%.2f N (limit %.2f N, overshoot %.2f N); %.1f s\n",
+          "%.2f N (limit %.2f N, overshoot %.2f N); %d parked again; %.1f s\n",
           mc.trials, 100.0 * mc.success_rate, 1e3 * mc.hinge_median, 1e3 * mc.hinge_p95,
           1e3 * mc.hyper_median, 1e3 * mc.hyper_p95, mc.max_force, lbf4, mc.max_overshoot,
-          mc.seconds);
+          mc.reparked, mc.seconds);
       for (const auto& f : mc.failures) {
         std::printf("  failure: seed %llu, step %s: %s\n", static_cast<unsigned long long>(f.seed),
                     f.step.c_str(), f.reason.c_str());

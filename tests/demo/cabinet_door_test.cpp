@@ -29,9 +29,9 @@ const door_demo::MonteCarlo& result() {
 
 }  // namespace
 
-// The task's goal is 95 %; the simulated arm reaches about 88 % (200 trials from seed 1: 88.5 %;
-// the rest stop safely: the start pose out of reach once the base is parked with its error, the
-// arm not following the arc). The bound pins that figure: with the placement blind to the start
+// The task's goal is 95 %; the simulated arm reaches about 90 % (200 trials from seed 1: 91.5 %;
+// the rest stop safely: the start pose out of reach after three parkings, the arm not following
+// the arc). The bound pins that figure: with the placement blind to the start
 // pose, the null-space step slowing the task, the lift dropped on an early hinge fit and the
 // handle pushing the finger off the face it was 64 %.
 TEST_CASE("the door opens to 90 deg in most randomised cabinets", "[demo][cabinet]") {

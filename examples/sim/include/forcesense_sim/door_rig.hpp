@@ -611,6 +611,23 @@ inline Placement dexterous_latch(const DoorRigConfig& config,
   return fallback;
 }
 
+/// \brief `cabinet` as the base ends up parked for `placement`: the latch at the placement's point
+/// plus a parking error, uniform in +-`parking_error` [m] along x and y.
+/// \param[in]     cabinet       the door
+/// \param[in]     placement     where the operator means to park (`dexterous_latch`)
+/// \param[in,out] rng           the stream (two draws)
+/// \param[in]     parking_error bound of the parking error per axis [m]
+/// \return the cabinet, placed
+inline CabinetParams parked(const CabinetParams& cabinet,
+                            const Placement& placement,
+                            Random& rng,
+                            double parking_error) {
+  CabinetParams c = cabinet;
+  c.latch.x() = placement.latch.x() + rng.uniform(-parking_error, parking_error);
+  c.latch.y() = placement.latch.y() + rng.uniform(-parking_error, parking_error);
+  return c;
+}
+
 /// \brief A random cabinet (`random_cabinet`) placed where the operator parks the base for it:
 /// the latch at `dexterous_latch` for this door plus a parking error, uniform in
 /// +-`parking_error` [m] along x and y.
@@ -623,11 +640,8 @@ inline CabinetParams random_cabinet_in_reach(Random& rng,
                                              const DoorRigConfig& config,
                                              double open_angle,
                                              double parking_error = 0.02) {
-  CabinetParams c = random_cabinet(rng);
-  const Placement p = dexterous_latch(config, c, open_angle);
-  c.latch.x() = p.latch.x() + rng.uniform(-parking_error, parking_error);
-  c.latch.y() = p.latch.y() + rng.uniform(-parking_error, parking_error);
-  return c;
+  const CabinetParams c = random_cabinet(rng);
+  return parked(c, dexterous_latch(config, c, open_angle), rng, parking_error);
 }
 
 }  // namespace forcesense::sim
