@@ -74,7 +74,7 @@ struct KdlWorkload {
         rne(model.chain, ft::to_kdl(g)),
         frames(model.chain.getNrOfSegments()),
         J(model.chain.getNrOfJoints()),
-        H(model.chain.getNrOfJoints()),
+        H(static_cast<int>(model.chain.getNrOfJoints())),
         tau(model.chain.getNrOfJoints()),
         f_ext(model.chain.getNrOfSegments(), KDL::Wrench::Zero()) {}
 

@@ -13,6 +13,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <type_traits>
 
 #include <Eigen/Core>
 
@@ -90,9 +91,17 @@ Wrench from_comps<Wrench>(const Eigen::VectorXd& c) {
   return Wrench::from_vector_fn(c);
 }
 
+// The number of components of a sample type (from the type: a default-constructed Eigen sample
+// is uninitialised, and reading it is what GCC's -Os and -O3 rightly warn about).
 template <class T>
 Eigen::Index dim() {
-  return comps(T{}).size();
+  if constexpr (std::is_same_v<T, double>) {
+    return 1;
+  } else if constexpr (std::is_same_v<T, Wrench>) {
+    return 6;
+  } else {
+    return T::SizeAtCompileTime;
+  }
 }
 
 // c_T: 1, -2, 3, -4, ...
