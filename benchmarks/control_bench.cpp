@@ -84,7 +84,8 @@ void BM_ControlCycle_Lwa3(benchmark::State& bs) {
   hc.axes[1] = fs::position_axis(2e-3);
   hc.axes[2] = fs::force_axis(1e-5, 1e-3);
   auto law = *fs::HybridForceController::make(hc);
-  (void)law.set_force_target({fs::Vector3(0.0, 0.0, fs::units::from_lbf(0.7)), {}});
+  (void)law.set_force_target(
+      {fs::Vector3(0.0, 0.0, fs::units::from_lbf(0.7)), fs::Vector3::Zero()});
   const auto ik = make_ik();
   ft::Lwa3State st(w.arm);
   std::size_t k = 0;

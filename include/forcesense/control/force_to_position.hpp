@@ -24,7 +24,9 @@
 ///   cfg.axes[2] = forcesense::force_axis(2e-5, units::from_mm(1.0));   // normal: force
 ///   cfg.axes[0] = cfg.axes[1] = forcesense::position_axis(units::from_mm(2.0));
 ///   auto ctl = forcesense::HybridForceController::make(cfg);             // setup
-///   ctl->set_force_target({{0, 0, units::from_lbf(0.7)}, {}});           // 0.7 lbf pushing back
+///   // Both parts explicit: a `{}` Eigen vector is uninitialised, not zero.
+///   const Wrench push{Vector3(0, 0, units::from_lbf(0.7)), Vector3::Zero()};  // 0.7 lbf back
+///   ctl->set_force_target(push);
 ///   const auto cmd = ctl->update(measurement, monitor_decision);         // per cycle
 ///   if (cmd.ok()) { ik_step(tool_increment(cmd.increment, T_base_task, p_tool)); }
 /// \endcode
