@@ -138,8 +138,10 @@ struct DoorConfig {
   double force_tolerance = units::from_lbf(0.2);  ///< |normal force error| counted as held [N]
   /// Force loop gain: position increment per cycle per force error (proportional only) [m/N]
   double force_gain = 1.5e-5;
-  double free_speed = 0.05;      ///< free-motion speed (step 1) [m/s]
-  double free_turn_rate = 0.5;   ///< free-motion turn rate (step 1) [rad/s]
+  double free_speed = 0.05;  ///< free-motion speed (step 1) [m/s]
+  /// Turn rate of the free motion (step 1), and the most the alignment (step 2) and the pull
+  /// (step 4) may turn the hand [rad/s]
+  double free_turn_rate = 0.5;
   double approach_speed = 0.01;  ///< approach speed along the palm normal (step 2) [m/s]
   /// The approach (step 2) waits while the measured tool is this far behind the command, so an
   /// arm held up on the way never runs into the face at its catching-up speed [m]
