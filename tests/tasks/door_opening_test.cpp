@@ -45,7 +45,6 @@ struct Fixture {
   fs::Isometry3 command = rig.T_world_ee();
   double t = 0.0;
 
-  // One cycle with the given external wrench (sensor frame); the arm follows the last command.
   // Cycles without contact until the task asks for the tare (or stops, or 20000 cycles pass).
   fs::DoorOutput run_to_tare(Task& task) {
     fs::DoorOutput out;
@@ -56,6 +55,15 @@ struct Fixture {
     return out;
   }
 
+  // Runs to the tare request and confirms the tare: the next cycle starts the approach.
+  fs::DoorOutput tared(Task& task) {
+    const fs::DoorOutput out = run_to_tare(task);
+    REQUIRE(out.status.tare_request);
+    task.tare_done();
+    return out;
+  }
+
+  // One cycle with the given external wrench (sensor frame); the arm follows the last command.
   fs::DoorOutput cycle(Task& task, const fs::Vector6& wrench) {
     rig.follow(command);
     (void)state.update(rig.q());
@@ -63,6 +71,15 @@ struct Fixture {
     iso.value = wrench;
     const auto out = task.step(iso, state, t);
     command = out.T_world_ee;
+    t += config.cycle_period;
+    return out;
+  }
+
+  // One cycle without contact with the arm held where it is (it does not follow the command).
+  fs::DoorOutput held_cycle(Task& task) {
+    fs::Isolated<fs::Vector6> iso;
+    iso.value.setZero();
+    const auto out = task.step(iso, state, t);
     t += config.cycle_period;
     return out;
   }
@@ -168,10 +185,7 @@ TEST_CASE("door opening stops when the arm does not follow the command", "[tasks
   fs::DoorOutput out;
   // The arm is frozen (no follow) while the task moves the command away.
   for (int i = 0; i < 5000 && !out.status.stopped; ++i) {
-    fs::Isolated<fs::Vector6> iso;
-    iso.value.setZero();
-    out = task.step(iso, fx.state, fx.t);
-    fx.t += fx.config.cycle_period;
+    out = fx.held_cycle(task);
   }
   REQUIRE(out.status.stopped);
   CHECK(std::string(out.status.reason).find("does not follow") != std::string::npos);
@@ -181,9 +195,7 @@ TEST_CASE("door opening stops when the arm does not follow the command", "[tasks
 TEST_CASE("the approach waits for an arm that falls behind its command", "[tasks][door]") {
   Fixture fx;
   auto task = *Task::make(fx.rig.wrist(), fx.config, fx.vision);
-  fs::DoorOutput out = fx.run_to_tare(task);
-  REQUIRE(out.status.tare_request);
-  task.tare_done();
+  fs::DoorOutput out = fx.tared(task);
   for (int i = 0; i < 100; ++i) {
     out = fx.cycle(task, fs::Vector6::Zero());
   }
@@ -193,10 +205,7 @@ TEST_CASE("the approach waits for an arm that falls behind its command", "[tasks
   const fs::Vector3 held = fx.rig.T_world_ee().translation();
   double lead = 0.0;
   for (int i = 0; i < 1000 && !out.status.stopped; ++i) {
-    fs::Isolated<fs::Vector6> iso;
-    iso.value.setZero();
-    out = task.step(iso, fx.state, fx.t);
-    fx.t += fx.config.cycle_period;
+    out = fx.held_cycle(task);
     lead = std::max(lead, (out.T_world_ee.translation() - held).norm());
   }
   CHECK_FALSE(out.status.stopped);
@@ -213,9 +222,7 @@ TEST_CASE("the approach waits for an arm that falls behind its command", "[tasks
 TEST_CASE("the alignment turns the hand no faster than the free turn rate", "[tasks][door]") {
   Fixture fx;
   auto task = *Task::make(fx.rig.wrist(), fx.config, fx.vision);
-  fs::DoorOutput out = fx.run_to_tare(task);
-  REQUIRE(out.status.tare_request);
-  task.tare_done();
+  fs::DoorOutput out = fx.tared(task);
   // The face is felt (3 N back along the palm normal, the sensor's z) with a 2 N m moment about
   // the vertical (the sensor's y): the gain alone would turn 15 mrad in one cycle.
   fs::Vector6 w = fs::Vector6::Zero();

@@ -121,6 +121,18 @@ struct DoorStart {
   double drop = 0.05;  ///< palm centre's height below the latch [m]
 };
 
+/// \brief The palm orientation the door task uses: palm normal (z) along `into`, fixed finger (x)
+/// up. `into` must be a horizontal unit vector.
+/// \param[in] into the direction the palm faces, world
+/// \return the rotation, world from palm
+inline Matrix3 palm_facing(const Vector3& into) {
+  Matrix3 R;
+  R.col(2) = into;
+  R.col(0) = Vector3::UnitZ();
+  R.col(1) = into.cross(Vector3::UnitZ());
+  return R;
+}
+
 /// \brief The palm pose `start` describes for a latch at `latch` and an inward face normal `into`
 /// (its vertical part is ignored).
 /// \param[in] latch the latch point, world [m]
@@ -132,9 +144,7 @@ inline Isometry3 task_start_pose(const Vector3& latch,
                                  const DoorStart& start) {
   const Vector3 in = Vector3(into.x(), into.y(), 0.0).normalized();
   Isometry3 T = Isometry3::Identity();
-  T.linear().col(2) = in;
-  T.linear().col(0) = Vector3::UnitZ();
-  T.linear().col(1) = in.cross(Vector3::UnitZ());
+  T.linear() = palm_facing(in);
   T.translation() = latch - start.back * in - start.drop * Vector3::UnitZ();
   return T;
 }
@@ -187,7 +197,9 @@ struct Placement {
 /// shoulder's vertical line. Joint limits other than the elbow's are not part of the shell; instead
 /// the best candidates, in order, are run through `follows_door_path` (at most `max_tries`,
 /// skipping any within 15 cm of one that failed) and the first that the rig follows is returned
-/// (the best of the shell if none). \param[in] config     the rig's settings (palm offset, fingers)
+/// (the best of the shell if none).
+///
+/// \param[in] config     the rig's settings (palm offset, fingers)
 /// \param[in] cabinet    the door (radius, hinge side, face yaw, latch height, free edge)
 /// \param[in] open_angle the opening the path goes to [rad]
 /// \param[in] standoff   fingertip 3's distance from the face on the approach [m]
@@ -457,9 +469,7 @@ inline bool follows_door_path(const DoorRigConfig& config,
     const Vector3 t = std::cos(th) * t0 + std::sin(th) * n0;
     const Vector3 n = std::cos(th) * n0 - std::sin(th) * t0;
     Isometry3 T = Isometry3::Identity();
-    T.linear().col(2) = -n;
-    T.linear().col(0) = Vector3::UnitZ();
-    T.linear().col(1) = T.linear().col(2).cross(Vector3::UnitZ());
+    T.linear() = palm_facing(-n);
     Vector3 tip = door.hinge() + cabinet.radius * t + (config.tip_radius + back) * n;
     tip.z() = cabinet.latch.z();
     T.translation() = tip - T.linear() * tip3;
@@ -530,9 +540,7 @@ inline Placement dexterous_latch(const DoorRigConfig& config,
   std::vector<Vector3> rel;
   const auto palm_at = [&](const Vector3& tip, const Vector3& into) {
     Isometry3 T = Isometry3::Identity();
-    T.linear().col(2) = into;
-    T.linear().col(0) = Vector3::UnitZ();
-    T.linear().col(1) = into.cross(Vector3::UnitZ());
+    T.linear() = palm_facing(into);
     T.translation() = tip - T.linear() * tip3;
     return Vector3(T * wrist_tool);
   };
