@@ -3,6 +3,7 @@
 // the hinge fits, and the same results for the same seed.
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <string>
 
 #include <forcesense/core/units.hpp>
@@ -29,11 +30,11 @@ const door_demo::MonteCarlo& result() {
 
 }  // namespace
 
-// The task's goal is 95 %; the simulated arm reaches about 90 % (200 trials from seed 1: 91.5 %;
+// The task's goal is 95 %; the simulated arm reaches about 93 % (200 trials from seed 1: 93.5 %;
 // the rest stop safely: the start pose out of reach after three parkings, the arm not following
-// the arc). The bound pins that figure: with the placement blind to the start
-// pose, the null-space step slowing the task, the lift dropped on an early hinge fit and the
-// handle pushing the finger off the face it was 64 %.
+// the arc past 84 deg). The bound pins that figure: with the placement blind to the start
+// pose, the null-space step slowing the task, the lift dropped on an early hinge fit, the
+// handle pushing the finger off the face and the command jumping on a refit it was 64 %.
 TEST_CASE("the door opens to 90 deg in most randomised cabinets", "[demo][cabinet]") {
   const auto& mc = result();
   REQUIRE(mc.trials == trials);
@@ -98,4 +99,37 @@ TEST_CASE("a stiff latch is kept lifted until the hinge fit can tell the door is
   CHECK(r.success);
   CHECK(r.status.max_force[static_cast<std::size_t>(forcesense::DoorStep::pull_ajar)] <
         forcesense::units::from_lbf(4.0));
+}
+
+TEST_CASE("an early hinge fit on a millimetre arc does not end the pull", "[demo][cabinet]") {
+  // Seed 68: the first fit of 7 arc points (7 mm of pull) put the hinge 2 cm from the hand, and
+  // the angle about it read the 30 deg that ended the pull; step 5 then turned the hand about
+  // that point and the arm could not follow. The distance pulled now guards that exit too.
+  door_demo::TrialOptions o;
+  o.seed = 68;
+  const auto r = door_demo::run_trial(o);
+  INFO(r.stop_step << ": " << r.reason);
+  REQUIRE(r.steps_reached == 5);
+  REQUIRE(r.pull_points >= 2);
+  REQUIRE(r.arc.size() >= r.pull_points);
+  const double pulled = (r.arc[r.pull_points - 1] - r.arc.front()).norm();
+  CHECK(pulled >= forcesense::DoorConfig{}.min_pull_distance);
+  CHECK(r.hinge_error_pull < 0.01);
+  CHECK(r.success);
+}
+
+TEST_CASE("a hinge refit while the door opens moves the path's centre, not the command",
+          "[demo][cabinet]") {
+  // Seeds 141, 146, 157: the pull ended on its angle with a 5-9 mm hinge error, a refit in step 5
+  // moved the centre by that much in one cycle and the command with it; the hand pulled across
+  // the door and the force ran into the 4 lbf limit at about 28 deg.
+  for (const std::uint64_t seed : {141U, 157U}) {
+    door_demo::TrialOptions o;
+    o.seed = seed;
+    const auto r = door_demo::run_trial(o);
+    INFO("seed " << seed << ", " << r.stop_step << ": " << r.reason);
+    CHECK(r.success);
+    CHECK(r.status.max_force[static_cast<std::size_t>(forcesense::DoorStep::open)] <
+          forcesense::units::from_lbf(4.0));
+  }
 }

@@ -168,8 +168,9 @@ struct DoorConfig {
   /// And at least this far from where the pull started: short arcs bend with the force loop's
   /// transients more than with the door [m]
   double min_pull_distance = 0.05;
-  double max_pull_angle = units::from_deg(30.0);  ///< then open anyway [rad]
-  double open_angle = units::from_deg(90.0);      ///< opening angle that ends step 5 [rad]
+  /// Then open anyway, once `min_pull_distance` is pulled too [rad]
+  double max_pull_angle = units::from_deg(30.0);
+  double open_angle = units::from_deg(90.0);  ///< opening angle that ends step 5 [rad]
 };
 
 /// \brief What the procedure has found so far (world frame, SI).
@@ -667,7 +668,9 @@ class DoorOpening {
           pulled >= c_.min_pull_distance && f.hinge_sd <= c_.hinge_sd_limit) {
         return start_open(T_w_ee, stamp);
       }
-      if (f.angle >= c_.max_pull_angle) {
+      // An early fit of a few points can put the hinge centimetres from the hand, and the angle
+      // about it reads 30 degrees on a millimetre arc: the distance pulled guards this exit too.
+      if (f.angle >= c_.max_pull_angle && pulled >= c_.min_pull_distance) {
         return start_open(T_w_ee, stamp);
       }
     }
@@ -703,6 +706,7 @@ class DoorOpening {
     const double turned = std::atan2(r0.x() * r.y() - r0.y() * r.x(), r0.dot(r));
     open_sign_ = turned >= 0.0 ? 1.0 : -1.0;
     radial_offset_ = r.norm() - open_radius_;
+    open_fits_ = f.fits;
     next_step(DoorStep::open, stamp);
     monitor_select();
     return nullptr;
@@ -716,6 +720,16 @@ class DoorOpening {
     if (f.angle >= c_.open_angle) {
       status_.done = true;
       return nullptr;
+    }
+    if (f.fits != open_fits_) {
+      // A new fit moves the centre the path turns about: re-anchor the polar coordinates on it
+      // at the commanded point, so that the command does not jump by the centre's change.
+      open_fits_ = f.fits;
+      const Vector3 q = T_cmd_ * c_.tips[2];
+      const Eigen::Vector2d r = Eigen::Vector2d(q.x(), q.y()) - f.hinge;
+      open_phi_ = std::atan2(r.y(), r.x());
+      open_radius_ = f.radius;
+      radial_offset_ = r.norm() - open_radius_;
     }
     // Radial compliance: the radius follows the radial force (null it).
     const Vector3 radial(std::cos(open_phi_), std::sin(open_phi_), 0.0);
@@ -760,6 +774,7 @@ class DoorOpening {
   double open_radius_ = 0.0;
   double open_sign_ = 1.0;
   double radial_offset_ = 0.0;
+  int open_fits_ = 0;
 };
 
 }  // namespace forcesense
