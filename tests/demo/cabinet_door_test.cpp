@@ -30,11 +30,14 @@ const door_demo::MonteCarlo& result() {
 
 }  // namespace
 
-// The task's goal is 95 %; the simulated arm reaches about 93 % (200 trials from seed 1: 93.5 %;
-// the rest stop safely: the start pose out of reach after three parkings, the arm not following
-// the arc past 84 deg). The bound pins that figure: with the placement blind to the start
+using Catch::Matchers::WithinAbs;
+
+// The task's goal is 95 %; the simulated arm reaches about 90 % (200 trials from seed 1: 89 %;
+// the rest stop safely: the arm not following the arc past 84 deg, the start pose out of reach
+// after three parkings). The bound pins that figure: with the placement blind to the start
 // pose, the null-space step slowing the task, the lift dropped on an early hinge fit, the
-// handle pushing the finger off the face and the command jumping on a refit it was 64 %.
+// handle pushing the finger off the face and the command jumping on a refit it was 64 % (and
+// that was counting doors at 85 deg as open).
 TEST_CASE("the door opens to 90 deg in most randomised cabinets", "[demo][cabinet]") {
   const auto& mc = result();
   REQUIRE(mc.trials == trials);
@@ -72,6 +75,19 @@ TEST_CASE("the hinge prior fit is within a few millimetres and beats the free Hy
   CHECK(mc.hinge_p95 < 0.01);
   CHECK(mc.hinge_median <= mc.hyper_median);
   CHECK(mc.side_correct_rate >= 0.85);  // a trial stopped before step 4 counts as wrong
+}
+
+TEST_CASE("a door the task reports open is open to 90 deg", "[demo][cabinet]") {
+  // The task measured the angle from the face direction, and the grasp point sits in front of
+  // the face: the doors it reported open stood at 84-86 deg.
+  const auto& mc = result();
+  for (const auto& r : mc.results) {
+    if (r.success) {
+      INFO("seed " << r.seed);
+      CHECK_THAT(r.door_angle,
+                 WithinAbs(forcesense::units::from_deg(90.0), forcesense::units::from_deg(1.0)));
+    }
+  }
 }
 
 TEST_CASE("the same seed gives the same trial", "[demo][cabinet]") {
@@ -115,7 +131,7 @@ TEST_CASE("an early hinge fit on a millimetre arc does not end the pull", "[demo
   const double pulled = (r.arc[r.pull_points - 1] - r.arc.front()).norm();
   CHECK(pulled >= forcesense::DoorConfig{}.min_pull_distance);
   CHECK(r.hinge_error_pull < 0.01);
-  CHECK(r.success);
+  CHECK(r.door_angle > forcesense::units::from_deg(80.0));
 }
 
 TEST_CASE("a hinge refit while the door opens moves the path's centre, not the command",
@@ -128,8 +144,9 @@ TEST_CASE("a hinge refit while the door opens moves the path's centre, not the c
     o.seed = seed;
     const auto r = door_demo::run_trial(o);
     INFO("seed " << seed << ", " << r.stop_step << ": " << r.reason);
-    CHECK(r.success);
+    REQUIRE(r.steps_reached == 5);
     CHECK(r.status.max_force[static_cast<std::size_t>(forcesense::DoorStep::open)] <
           forcesense::units::from_lbf(4.0));
+    CHECK(r.door_angle > forcesense::units::from_deg(80.0));
   }
 }

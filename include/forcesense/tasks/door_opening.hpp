@@ -628,16 +628,15 @@ class DoorOpening {
     }
   }
 
-  /// Opening angle of the grasp point `p` about the fitted hinge: the angle between Workpiece x
-  /// (from the hinge toward the latch) and the hinge-to-hand vector (thesis step 5).
+  /// Opening angle of the grasp point `p` about the fitted hinge: the turn of the hinge-to-hand
+  /// vector from the first arc point, taken with the door closed. (The thesis measures from
+  /// Workpiece x, the face direction. The grasp point sits in front of the face, the fingertip
+  /// behind the release's lip, so that angle starts at atan(offset / radius), 4-5 deg on the
+  /// simulated cabinets, and the door stopped that much short of `open_angle`.)
   [[nodiscard]] double angle_of(const Vector3& p) const noexcept {
-    const DoorFindings& f = status_.findings;
-    const Eigen::Vector2d h = Eigen::Vector2d(p.x(), p.y()) - f.hinge;
-    Eigen::Vector2d x(face_x_.x(), face_x_.y());
-    if (x.dot(arc_[0] - f.hinge) < 0.0) {
-      x = -x;
-    }
-    return std::acos(std::clamp(x.dot(h.normalized()), -1.0, 1.0));
+    const Eigen::Vector2d a = arc_[0] - status_.findings.hinge;
+    const Eigen::Vector2d b = Eigen::Vector2d(p.x(), p.y()) - status_.findings.hinge;
+    return std::abs(std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b)));
   }
 
   [[nodiscard]] double held_force() const noexcept {
