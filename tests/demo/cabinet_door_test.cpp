@@ -10,17 +10,14 @@
 
 // tests/demo also sees the collision demo's demo.hpp: name this one by its path.
 #include "../../examples/cabinet_door/demo.hpp"
+#include "support/budget.hpp"
 #include "support/catch.hpp"
 
 namespace {
 
-// 20 trials take about 4 s optimised; the sanitized build (cabinet_door_core is -O2 there too,
-// the test file and the library headers it instantiates are not) runs 8.
-#if defined(FORCESENSE_SANITIZED)
-constexpr int trials = 8;
-#else
-constexpr int trials = 20;
-#endif
+// 20 trials take about 4 s optimised; slow builds run 8 (Debug: 560 s for the 20; the sanitized
+// build compiles cabinet_door_core at -O2, but not the test file and the headers it instantiates).
+constexpr int trials = forcesense::test::trials(20, 8);
 
 const door_demo::MonteCarlo& result() {
   static const door_demo::MonteCarlo mc =
@@ -46,7 +43,10 @@ TEST_CASE("the door opens to 90 deg in most randomised cabinets", "[demo][cabine
     failures += "seed " + std::to_string(f.seed) + ", step " + f.step + ": " + f.reason + "\n";
   }
   INFO(failures);
-  CHECK(mc.success_rate >= 0.8);
+  // Two binomial standard deviations below the 200-trial rate: 8 trials need 6, 20 need 15.
+  const double p = 0.89;
+  const double n = static_cast<double>(trials);
+  CHECK(static_cast<double>(mc.successes) >= n * p - 2.0 * std::sqrt(n * p * (1.0 - p)));
 }
 
 TEST_CASE("a force over a step's limit stops the task in that cycle, with its reason",

@@ -17,6 +17,7 @@
 
 #include <forcesense/isolation/collision.hpp>
 
+#include "support/budget.hpp"
 #include "support/catch.hpp"
 #include "support/chain_samples.hpp"
 #include "support/isolation_fixtures.hpp"
@@ -384,11 +385,8 @@ TEST_CASE("Monte Carlo on the K1207i: confident answers name the right link",
   REQUIRE(opt.noise_sigma.minCoeff() > 0.18);
   REQUIRE(opt.noise_sigma.maxCoeff() < 0.22);
 
-#if defined(FORCESENSE_SANITIZED)
-  constexpr int trials_per_link = 100;  // memory and UB checks, not statistics: a third of the run
-#else
-  constexpr int trials_per_link = 300;
-#endif
+  // Slow builds run a third: memory and UB checks, not statistics.
+  constexpr int trials_per_link = forcesense::test::trials(300, 100);
   std::array<int, 8> best_right{};
   std::array<int, 8> confident{};
   std::array<int, 8> confident_right{};

@@ -11,6 +11,7 @@
 
 #include <forcesense/isolation/contact.hpp>
 
+#include "support/budget.hpp"
 #include "support/catch.hpp"
 #include "support/chain_samples.hpp"
 
@@ -180,11 +181,7 @@ TEST_CASE("a 10 N push on a 10 mm sphere is located within 1 mm (median) with Ga
   std::normal_distribution<double> nt(0.0, 0.002);
   // Fingertip 120 mm beyond the sensor origin.
   const fs::SphereSurface sphere{fs::Vector3(0.0, 0.01, 0.12), 0.01};
-#if defined(FORCESENSE_SANITIZED)
-  constexpr int trials = 500;
-#else
-  constexpr int trials = 4000;
-#endif
+  constexpr int trials = forcesense::test::trials(4000, 500);
   std::vector<double> err;
   int refused = 0;
   for (int k = 0; k < trials; ++k) {

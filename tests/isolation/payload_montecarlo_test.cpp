@@ -16,6 +16,7 @@
 
 #include <forcesense/isolation/payload.hpp>
 
+#include "support/budget.hpp"
 #include "support/catch.hpp"
 #include "support/isolation_fixtures.hpp"
 
@@ -25,12 +26,8 @@ namespace ft = forcesense::test;
 namespace {
 
 // 1000 trials: a coverage share of 0.95 then has a standard error of 0.007, small against the
-// 0.90-0.99 band. Sanitizer builds (unoptimised, ~10x slower) run 250.
-#if defined(FORCESENSE_SANITIZED)
-constexpr int kTrials = 250;
-#else
-constexpr int kTrials = 1000;
-#endif
+// 0.90-0.99 band. Slow builds (sanitizers, Debug; ~10x slower) run 250.
+constexpr int kTrials = forcesense::test::trials(1000, 250);
 constexpr unsigned kSeed = 20261215U;
 constexpr std::size_t kCandidates = 400;
 

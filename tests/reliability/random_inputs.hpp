@@ -10,6 +10,7 @@
 #include <random>
 #include <string>
 
+#include "support/budget.hpp"
 #include "support/catch.hpp"
 
 namespace forcesense::test {
@@ -25,11 +26,7 @@ inline long reliability_cases() {
       return n;
     }
   }
-#if defined(FORCESENSE_SANITIZED) || !defined(NDEBUG)
-  return 20000;
-#else
-  return 1000000;
-#endif
+  return trials(1000000L, 20000L);
 }
 
 /// How the values of one case are drawn.

@@ -18,6 +18,7 @@
 #include <forcesense/robots/rrc_k1207i.hpp>
 #include <forcesense/sensors/calibration.hpp>
 
+#include "support/budget.hpp"
 #include "support/catch.hpp"
 
 namespace {
@@ -517,15 +518,11 @@ TEST_CASE("joint torque calibration applies torque = gain * counts + offset (eq.
 
 namespace {
 
-// Monte-Carlo trials: sanitizer builds run unoptimised and several times slower, so they use a
+// Monte-Carlo trials: slow builds (sanitizers, Debug) run several times slower, so they use a
 // quarter of the trials (enough for the large effects; they exist to catch memory and UB
 // errors). Fixed seeds, independent of Catch's --rng-seed, so the figures quoted in the test
 // names and comments are reproducible.
-#if defined(FORCESENSE_SANITIZED)
-constexpr int mc_scale = 4;
-#else
-constexpr int mc_scale = 1;
-#endif
+constexpr int mc_scale = forcesense::test::trials(1, 4);
 
 // Counts of a sweep from precomputed gravity torques, with noise and integer quantisation.
 std::vector<JointVector> noisy_counts(SyntheticRrc& rrc, const std::vector<JointVector>& tau) {

@@ -21,6 +21,7 @@
 #include <forcesense/core/units.hpp>
 #include <forcesense/world/fitting.hpp>
 
+#include "support/budget.hpp"
 #include "support/catch.hpp"
 #include "support/compiled_fits.hpp"
 
@@ -42,13 +43,9 @@ constexpr double kChi2_95_2 = 5.991;  // P(chi2_2 <= 5.991) = 0.95
 // 2000 trials per arc: the sample median's relative standard error is then ~1.5 % and the ratio
 // of two medians from the same data ~1 %, small against the margins checked below (the 20 degree
 // prior ratio sits close to its limit, see the linearised bound printed with the table). About
-// 1 s at -O2. Sanitizer builds run unoptimised and ~10x slower, so they use 500 trials: enough
+// 1 s at -O2. Slow builds (sanitizers, Debug) run ~10x slower, so they use 500 trials: enough
 // for the large effects, and they exist to catch memory and UB errors, not to refine statistics.
-#if defined(FORCESENSE_SANITIZED)
-constexpr int kTrials = 500;
-#else
-constexpr int kTrials = 2000;
-#endif
+constexpr int kTrials = forcesense::test::trials(2000, 500);
 
 // Fixed seed, independent of Catch's --rng-seed, so the table in fitting.hpp is reproducible.
 constexpr unsigned kSeed = 20261212U;
