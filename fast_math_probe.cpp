@@ -1,1 +1,0 @@
-#include <forcesense/world/model.hpp>
