@@ -696,19 +696,26 @@ class DoorOpening {
     if (!f.hinge_found || f.side_sigmas < 1.0) {
       return "the hinge could not be found from the arc";
     }
-    const Vector3 p = T_w_ee * c_.tips[2];
-    const Eigen::Vector2d r = Eigen::Vector2d(p.x(), p.y()) - f.hinge;
-    open_phi_ = std::atan2(r.y(), r.x());
-    open_radius_ = f.radius;
+    const Eigen::Vector2d r = anchor_open(T_w_ee * c_.tips[2]);
     // The opening direction of the polar angle: the way the path has turned so far.
     const Eigen::Vector2d r0 = arc_[0] - f.hinge;
     const double turned = std::atan2(r0.x() * r.y() - r0.y() * r.x(), r0.dot(r));
     open_sign_ = turned >= 0.0 ? 1.0 : -1.0;
-    radial_offset_ = r.norm() - open_radius_;
-    open_fits_ = f.fits;
     next_step(DoorStep::open, stamp);
     monitor_select();
     return nullptr;
+  }
+
+  /// Step 5's polar coordinates about the current hinge fit, anchored at the grasp point `p`:
+  /// angle, radius, radial offset, and the fit they belong to. Returns hinge-to-`p`.
+  Eigen::Vector2d anchor_open(const Vector3& p) noexcept {
+    const DoorFindings& f = status_.findings;
+    const Eigen::Vector2d r = Eigen::Vector2d(p.x(), p.y()) - f.hinge;
+    open_phi_ = std::atan2(r.y(), r.x());
+    open_radius_ = f.radius;
+    radial_offset_ = r.norm() - open_radius_;
+    open_fits_ = f.fits;
+    return r;
   }
 
   const char* run_open(const Isometry3& T_w_ee, double /*stamp*/) noexcept {
@@ -721,14 +728,9 @@ class DoorOpening {
       return nullptr;
     }
     if (f.fits != open_fits_) {
-      // A new fit moves the centre the path turns about: re-anchor the polar coordinates on it
-      // at the commanded point, so that the command does not jump by the centre's change.
-      open_fits_ = f.fits;
-      const Vector3 q = T_cmd_ * c_.tips[2];
-      const Eigen::Vector2d r = Eigen::Vector2d(q.x(), q.y()) - f.hinge;
-      open_phi_ = std::atan2(r.y(), r.x());
-      open_radius_ = f.radius;
-      radial_offset_ = r.norm() - open_radius_;
+      // A new fit moves the centre the path turns about: re-anchor on it at the commanded
+      // point, so that the command does not jump by the centre's change.
+      (void)anchor_open(T_cmd_ * c_.tips[2]);
     }
     // Radial compliance: the radius follows the radial force (null it).
     const Vector3 radial(std::cos(open_phi_), std::sin(open_phi_), 0.0);
