@@ -29,63 +29,63 @@ const door_demo::MonteCarlo& result() {
 
 using Catch::Matchers::WithinAbs;
 
-// The task's goal is 95 %; the simulated arm reaches about 90 % (200 trials from seed 1: 89 %;
-// the rest stop safely: the arm not following the arc past 84 deg, the start pose out of reach
-// after three parkings). The bound pins that figure: with the placement blind to the start
-// pose, the null-space step slowing the task, the lift dropped on an early hinge fit, the
-// handle pushing the finger off the face and the command jumping on a refit it was 64 % (and
-// that was counting doors at 85 deg as open).
-TEST_CASE("the door opens to 90 deg in most randomised cabinets", "[demo][cabinet]") {
-  const auto& mc = result();
-  REQUIRE(mc.trials == trials);
-  std::string failures;
-  for (const auto& f : mc.failures) {
-    failures += "seed " + std::to_string(f.seed) + ", step " + f.step + ": " + f.reason + "\n";
-  }
-  INFO(failures);
-  // Two binomial standard deviations below the 200-trial rate: 8 trials need 6, 20 need 15.
-  const double p = 0.89;
-  const double n = static_cast<double>(trials);
-  CHECK(static_cast<double>(mc.successes) >= n * p - 2.0 * std::sqrt(n * p * (1.0 - p)));
-}
-
-TEST_CASE("a force over a step's limit stops the task in that cycle, with its reason",
+// One Monte Carlo, four checks, in one test case: CTest runs every test case in a process of its
+// own, so four test cases ran the trials four times (116 s each in a GCC Debug build).
+TEST_CASE("the door demo over randomised cabinets: success, force stops, hinge fits, open doors",
           "[demo][cabinet]") {
-  const auto& mc = result();
-  const double limit = forcesense::units::from_lbf(4.0);
-  for (const auto& r : mc.results) {
-    INFO("seed " << r.seed << ": " << r.stop_step << ", " << r.reason);
-    if (!r.success) {
-      CHECK_FALSE(r.reason.empty());
+  // The task's goal is 95 %; the simulated arm reaches about 90 % (200 trials from seed 1: 89 %;
+  // the rest stop safely: the arm not following the arc past 84 deg, the start pose out of reach
+  // after three parkings). The bound pins that figure: with the placement blind to the start
+  // pose, the null-space step slowing the task, the lift dropped on an early hinge fit, the
+  // handle pushing the finger off the face and the command jumping on a refit it was 64 % (and
+  // that was counting doors at 85 deg as open).
+  SECTION("the door opens to 90 deg in most randomised cabinets") {
+    const auto& mc = result();
+    REQUIRE(mc.trials == trials);
+    std::string failures;
+    for (const auto& f : mc.failures) {
+      failures += "seed " + std::to_string(f.seed) + ", step " + f.step + ": " + f.reason + "\n";
     }
-    for (std::size_t k = 0; k < forcesense::door_step_count; ++k) {
-      if (r.status.max_force[k] > limit) {
-        // Only the cycle that stopped may be over the limit: the stop is that step's.
-        CHECK(r.stop_step == forcesense::to_string(static_cast<forcesense::DoorStep>(k)));
-        CHECK(r.reason == "force limit of the step exceeded");
+    INFO(failures);
+    // Two binomial standard deviations below the 200-trial rate: 8 trials need 6, 20 need 15.
+    const double p = 0.89;
+    const double n = static_cast<double>(trials);
+    CHECK(static_cast<double>(mc.successes) >= n * p - 2.0 * std::sqrt(n * p * (1.0 - p)));
+  }
+  SECTION("a force over a step's limit stops the task in that cycle, with its reason") {
+    const auto& mc = result();
+    const double limit = forcesense::units::from_lbf(4.0);
+    for (const auto& r : mc.results) {
+      INFO("seed " << r.seed << ": " << r.stop_step << ", " << r.reason);
+      if (!r.success) {
+        CHECK_FALSE(r.reason.empty());
+      }
+      for (std::size_t k = 0; k < forcesense::door_step_count; ++k) {
+        if (r.status.max_force[k] > limit) {
+          // Only the cycle that stopped may be over the limit: the stop is that step's.
+          CHECK(r.stop_step == forcesense::to_string(static_cast<forcesense::DoorStep>(k)));
+          CHECK(r.reason == "force limit of the step exceeded");
+        }
       }
     }
   }
-}
-
-TEST_CASE("the hinge prior fit is within a few millimetres and beats the free Hyper fit",
-          "[demo][cabinet]") {
-  const auto& mc = result();
-  CHECK(mc.hinge_median < 0.005);
-  CHECK(mc.hinge_p95 < 0.01);
-  CHECK(mc.hinge_median <= mc.hyper_median);
-  CHECK(mc.side_correct_rate >= 0.85);  // a trial stopped before step 4 counts as wrong
-}
-
-TEST_CASE("a door the task reports open is open to 90 deg", "[demo][cabinet]") {
-  // The task measured the angle from the face direction, and the grasp point sits in front of
-  // the face: the doors it reported open stood at 84-86 deg.
-  const auto& mc = result();
-  for (const auto& r : mc.results) {
-    if (r.success) {
-      INFO("seed " << r.seed);
-      CHECK_THAT(r.door_angle,
-                 WithinAbs(forcesense::units::from_deg(90.0), forcesense::units::from_deg(1.0)));
+  SECTION("the hinge prior fit is within a few millimetres and beats the free Hyper fit") {
+    const auto& mc = result();
+    CHECK(mc.hinge_median < 0.005);
+    CHECK(mc.hinge_p95 < 0.01);
+    CHECK(mc.hinge_median <= mc.hyper_median);
+    CHECK(mc.side_correct_rate >= 0.85);  // a trial stopped before step 4 counts as wrong
+  }
+  SECTION("a door the task reports open is open to 90 deg") {
+    // The task measured the angle from the face direction, and the grasp point sits in front of
+    // the face: the doors it reported open stood at 84-86 deg.
+    const auto& mc = result();
+    for (const auto& r : mc.results) {
+      if (r.success) {
+        INFO("seed " << r.seed);
+        CHECK_THAT(r.door_angle,
+                   WithinAbs(forcesense::units::from_deg(90.0), forcesense::units::from_deg(1.0)));
+      }
     }
   }
 }
