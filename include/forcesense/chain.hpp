@@ -1,5 +1,5 @@
 /// \file
-/// rief Module header: D-H and axis (URDF) rows, compile-time chains, chain state, kinematics,
+/// \brief Module header: D-H and axis (URDF) rows, compile-time chains, chain state, kinematics,
 /// dynamics, the mass matrix and differential IK.
 #pragma once
 

@@ -2,7 +2,9 @@
 # A module header (include/forcesense/<module>.hpp) is only includes of headers checked here one
 # by one; the umbrella forcesense.hpp includes every module header and is checked, which also
 # shows the headers compile together. So module headers the umbrella includes are skipped: each
-# costs the parse of its whole module.
+# costs the parse of its whole module. So are the other headers that only include forcesense
+# headers (world/fitting.hpp, sensors/calibration.hpp, signal/filters.hpp): the umbrella reaches
+# them through their module header.
 file(READ "${PROJECT_SOURCE_DIR}/include/forcesense/forcesense.hpp" umbrella)
 set(generated "")
 foreach(header IN LISTS FORCESENSE_HEADERS)
@@ -10,6 +12,13 @@ foreach(header IN LISTS FORCESENSE_HEADERS)
   if(include_path MATCHES "^forcesense/[a-z_]+\\.hpp$" AND NOT include_path STREQUAL "forcesense/forcesense.hpp")
     string(FIND "${umbrella}" "#include <${include_path}>" at)
     if(at GREATER -1)
+      continue()
+    endif()
+  elseif(NOT include_path MATCHES "^forcesense/[a-z_]+\\.hpp$")
+    # Lines other than comments, blank lines, `#pragma once` and forcesense includes.
+    file(STRINGS "${PROJECT_SOURCE_DIR}/${header}" code REGEX "^[ \t]*[^/ \t]")
+    list(FILTER code EXCLUDE REGEX "^#pragma once$|^#include <forcesense/[^>]*>$")
+    if(NOT code)
       continue()
     endif()
   endif()

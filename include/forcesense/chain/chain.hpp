@@ -19,17 +19,16 @@
 /// - dof + 1: the flange (fixed to link dof through `Robot::flange`);
 /// - dof + 2: the tool (fixed to the flange through `Chain::T_flange_tool`).
 ///
-/// Additions to the agreed chain API of issue 3 (CHAIN_API.md), none of which changes an agreed
-/// name or meaning:
+/// Also part of the chain's interface:
 /// - `Chain::body_count`, `Chain::joint_type()`, `Chain::gravity_world()`;
 /// - `ChainState::set_tool()` and `ChainState::set_mount()` (change the chain held by a state),
 ///   `ChainState::poses()` and `cogs()` (all poses and CoGs as arrays), `ChainState::ChainType`,
 ///   `RobotType` and `body_count`;
-/// - `ChainState::update`, the dynamics functions and `jacobian` return a `[[nodiscard]] bool`
-///   (true when the state and inputs were valid) instead of `void`; see the fail-safe rule below;
-/// - `gravity_torques(state, tau)` overload (the robot's documented gravity, no payload) and
+/// - `ChainState::update`, the dynamics functions and `jacobian` return a `[[nodiscard]] bool`,
+///   true when the state and inputs were valid; see the fail-safe rule below;
+/// - a `gravity_torques(state, tau)` overload (the robot's documented gravity, no payload) and a
 ///   `point_position(state, body, p, Frame)` overload for world coordinates;
-/// - `Robot::base` (optional, fixed base -> predecessor of joint 1) is supported as agreed;
+/// - `Robot::base` (optional, fixed base -> predecessor of joint 1);
 /// - the `ChainState` copies the chain (mount and tool) at construction instead of referring to
 ///   it, so a state never dangles; change them through `set_tool()` / `set_mount()`.
 ///
