@@ -19,5 +19,6 @@
 #include <forcesense/isolation/link_geometry.hpp>
 #include <forcesense/isolation/multi_contact.hpp>
 #include <forcesense/isolation/payload.hpp>
+#include <forcesense/isolation/pose_proposal.hpp>
 #include <forcesense/isolation/sign_check.hpp>
 #include <forcesense/isolation/wrench_estimate.hpp>

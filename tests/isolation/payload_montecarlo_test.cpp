@@ -15,6 +15,7 @@
 #include <vector>
 
 #include <forcesense/isolation/payload.hpp>
+#include <forcesense/isolation/pose_proposal.hpp>
 
 #include "support/budget.hpp"
 #include "support/catch.hpp"

@@ -18,6 +18,7 @@
 #include <forcesense/chain/axis_link.hpp>
 #include <forcesense/chain/chain.hpp>
 #include <forcesense/isolation/payload.hpp>
+#include <forcesense/isolation/pose_proposal.hpp>
 
 #include "support/catch.hpp"
 #include "support/chain_samples.hpp"

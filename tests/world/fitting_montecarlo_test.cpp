@@ -47,7 +47,7 @@ constexpr double kChi2_95_2 = 5.991;  // P(chi2_2 <= 5.991) = 0.95
 // for the large effects, and they exist to catch memory and UB errors, not to refine statistics.
 constexpr int kTrials = forcesense::test::trials(2000, 500);
 
-// Fixed seed, independent of Catch's --rng-seed, so the table in fitting.hpp is reproducible.
+// Fixed seed, independent of Catch's --rng-seed, so the table in docs/fitting.md is reproducible.
 constexpr unsigned kSeed = 20261212U;
 
 constexpr std::array<CircleMethod, 5> kFree{CircleMethod::kasa, CircleMethod::pratt,

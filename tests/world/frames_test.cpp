@@ -11,6 +11,7 @@
 
 #include <Eigen/Geometry>
 
+#include <forcesense/world/fit_features.hpp>
 #include <forcesense/world/frames.hpp>
 #include <forcesense/world/model.hpp>
 

@@ -13,6 +13,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 
+#include <forcesense/world/fit_features.hpp>
 #include <forcesense/world/fitting.hpp>
 #include <forcesense/world/model.hpp>
 

@@ -43,6 +43,7 @@
 #include <forcesense/core/health.hpp>
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/core/status.hpp>
+#include <forcesense/detail/core/format.hpp>
 #include <forcesense/isolation/external.hpp>
 #include <forcesense/sensors/concepts.hpp>
 
@@ -61,13 +62,6 @@ Matrix3 R_base_reference(const S& sensor, const State& state) noexcept {
   } else {
     return state.T_base_body(State::body_count - 1).linear();
   }
-}
-
-/// Number with four significant digits, for messages.
-inline std::string tare_num(double v) {
-  std::array<char, 32> buf{};
-  std::snprintf(buf.data(), buf.size(), "%.4g", v);
-  return std::string(buf.data());
 }
 
 }  // namespace detail
@@ -285,9 +279,10 @@ Expected<BiasState<typename S::Measurement>> tare(
     if (diff > tol) {
       return make_error(Errc::degenerate,
                         "tare: not steady: component " + std::to_string(i) + " changed by " +
-                            detail::tare_num(diff) + " between the two halves of the window (" +
-                            detail::tare_num(config.k_sigma) +
-                            " standard errors = " + detail::tare_num(tol) +
+                            detail::format_number<4>(diff) +
+                            " between the two halves of the window (" +
+                            detail::format_number<4>(config.k_sigma) +
+                            " standard errors = " + detail::format_number<4>(tol) +
                             "); the arm moved or a contact varied: hold still, remove the "
                             "contact and tare again");
     }
@@ -346,10 +341,10 @@ Expected<BiasState<typename S::Measurement>> tare(
     if (d > allowed) {
       return make_error(Errc::out_of_range,
                         "tare: contact seen: component " + std::to_string(i) + " is " +
-                            detail::tare_num(d) +
+                            detail::format_number<4>(d) +
                             " from the previous bias, more than the drift "
                             "allowance plus noise (" +
-                            detail::tare_num(allowed) +
+                            detail::format_number<4>(allowed) +
                             "); remove the contact and tare again, or, if nothing touches (a "
                             "changed tool), tare without the previous bias");
     }

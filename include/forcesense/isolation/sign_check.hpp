@@ -36,6 +36,7 @@
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/core/status.hpp>
 #include <forcesense/core/units.hpp>
+#include <forcesense/detail/core/format.hpp>
 #include <forcesense/sensors/concepts.hpp>
 
 namespace forcesense {
@@ -71,12 +72,6 @@ struct SignCheck {
 };
 
 namespace detail {
-
-inline std::string sign_num(double v) {
-  std::array<char, 32> buf{};
-  std::snprintf(buf.data(), buf.size(), "%.3g", v);
-  return std::string(buf.data());
-}
 
 inline const char* axis_name(Eigen::Index i) {
   return i == 0 ? "x" : (i == 1 ? "y" : "z");
@@ -154,7 +149,7 @@ template <class S, class State>
       return make_error(Errc::degenerate,
                         "check_sign_convention: the predicted forces do not span three directions "
                         "(weakest/strongest " +
-                            detail::sign_num(span(2) / span(0)) +
+                            detail::format_number<3>(span(2) / span(0)) +
                             "); choose poses that point gravity along different sensor axes, and "
                             "a tool heavy enough to read");
     }
@@ -185,9 +180,9 @@ template <class S, class State>
     if (4.0 * rel_se > 3.0 * options.angle_tolerance) {
       return make_error(Errc::ill_conditioned,
                         "check_sign_convention: too noisy to resolve " +
-                            detail::sign_num(units::to_deg(options.angle_tolerance)) +
+                            detail::format_number<3>(units::to_deg(options.angle_tolerance)) +
                             " deg (the fit resolves " +
-                            detail::sign_num(units::to_deg(4.0 * rel_se)) +
+                            detail::format_number<3>(units::to_deg(4.0 * rel_se)) +
                             " deg); average longer, use more poses or carry a heavier tool");
     }
     std::string finding;
@@ -253,9 +248,10 @@ template <class S, class State>
       if (out.rotation_angle > angle_tol) {
         out.rotated = true;
         std::string s = "the mounting rotation differs from the model by " +
-                        detail::sign_num(units::to_deg(out.rotation_angle)) + " deg about (" +
-                        detail::sign_num(aa.axis().x()) + ", " + detail::sign_num(aa.axis().y()) +
-                        ", " + detail::sign_num(aa.axis().z()) +
+                        detail::format_number<3>(units::to_deg(out.rotation_angle)) +
+                        " deg about (" + detail::format_number<3>(aa.axis().x()) + ", " +
+                        detail::format_number<3>(aa.axis().y()) + ", " +
+                        detail::format_number<3>(aa.axis().z()) +
                         ") of the sensor frame; use T_body_sensor * Q^T";
         if (diagonal) {
           for (Eigen::Index i = 0; i < 3; ++i) {
@@ -269,13 +265,13 @@ template <class S, class State>
       }
     }
     if (std::abs(out.force_scale - 1.0) > scale_tol) {
-      add("the force scale is " + detail::sign_num(out.force_scale) +
+      add("the force scale is " + detail::format_number<3>(out.force_scale) +
           " times the model (lbf read as N gives 0.2248, N read as lbf 4.448; otherwise a "
           "calibration gain)");
     }
     if (sv.maxCoeff() / sv.minCoeff() - 1.0 > scale_tol) {
-      add("the force axes have different gains (" + detail::sign_num(sv(0)) + ", " +
-          detail::sign_num(sv(1)) + ", " + detail::sign_num(sv(2)) +
+      add("the force axes have different gains (" + detail::format_number<3>(sv(0)) + ", " +
+          detail::format_number<3>(sv(1)) + ", " + detail::format_number<3>(sv(2)) +
           "): the calibration matrix does not match this sensor");
     }
 

@@ -28,6 +28,7 @@
 #include <forcesense/config.hpp>
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/core/status.hpp>
+#include <forcesense/detail/core/format.hpp>
 
 namespace forcesense {
 
@@ -66,15 +67,7 @@ struct DetectionMetrics {
   double latency_max_s = std::numeric_limits<double>::quiet_NaN();     ///< largest [s]; NaN if none
 };
 
-namespace detail {
-
-inline std::string metrics_time(double t) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.10g", t);
-  return buf;
-}
-
-}  // namespace detail
+namespace detail {}  // namespace detail
 
 /// \brief Matches alarms to ground-truth events (see the file comment for the rule).
 ///
@@ -117,8 +110,8 @@ inline std::string metrics_time(double t) {
     }
     if (ev.start_s < log_start_s || ev.end_s > log_end_s) {
       return make_error(Errc::invalid_argument, which + " lies (partly) outside the log [" +
-                                                    detail::metrics_time(log_start_s) + ", " +
-                                                    detail::metrics_time(log_end_s) + "] s");
+                                                    detail::format_number<10>(log_start_s) + ", " +
+                                                    detail::format_number<10>(log_end_s) + "] s");
     }
     if (e > 0 && ev.start_s < truth[e - 1].start_s) {
       return make_error(
@@ -134,7 +127,7 @@ inline std::string metrics_time(double t) {
     }
     if (t < log_start_s || t > log_end_s) {
       return make_error(Errc::invalid_argument,
-                        which + " at " + detail::metrics_time(t) + " s lies outside the log");
+                        which + " at " + detail::format_number<10>(t) + " s lies outside the log");
     }
     if (a > 0 && t < alarm_times_s[a - 1]) {
       return make_error(
@@ -164,15 +157,15 @@ inline std::string metrics_time(double t) {
     miss.event = e;
     miss.body = ev.body;
     miss.force_n = ev.force_n.norm();
-    miss.reason = "no alarm in [" + detail::metrics_time(ev.start_s) + ", " +
-                  detail::metrics_time(close) + "] s";
+    miss.reason = "no alarm in [" + detail::format_number<10>(ev.start_s) + ", " +
+                  detail::format_number<10>(close) + "] s";
     if (first != alarm_times_s.begin()) {
-      miss.reason += "; last alarm before it " + detail::metrics_time(ev.start_s - *(first - 1)) +
-                     " s before its start";
+      miss.reason += "; last alarm before it " +
+                     detail::format_number<10>(ev.start_s - *(first - 1)) + " s before its start";
     }
     if (past != alarm_times_s.end()) {
       miss.reason +=
-          "; next alarm " + detail::metrics_time(*past - close) + " s after the grace period";
+          "; next alarm " + detail::format_number<10>(*past - close) + " s after the grace period";
     }
     if (alarm_times_s.empty()) {
       miss.reason += "; the log has no alarm at all";

@@ -41,6 +41,7 @@
 
 #include <forcesense/config.hpp>
 #include <forcesense/core/status.hpp>
+#include <forcesense/detail/core/format.hpp>
 
 namespace forcesense {
 
@@ -78,12 +79,6 @@ struct TuningLog {
   std::array<bool, static_cast<std::size_t>(N)> monitored{};
   int monitored_count = 0;
 };
-
-inline std::string tuning_number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
 
 template <int N>
 Expected<TuningLog<N>> tuning_check(const char* name,
@@ -129,7 +124,7 @@ Expected<TuningLog<N>> tuning_check(const char* name,
     if (!unmonitored && !(hi > lo)) {
       return make_error(Errc::degenerate,
                         comp + " never varies over the fit part (" + std::to_string(log.fit) +
-                            " data points at " + tuning_number(hi) +
+                            " data points at " + format_number<6>(hi) +
                             "): a dead channel? Repair it or give +Inf (not monitored)");
     }
     log.monitored[static_cast<std::size_t>(i)] = !unmonitored;
@@ -182,7 +177,7 @@ void tuning_finish(const std::vector<Eigen::Matrix<double, N, 1>>& residuals,
   if (log.held == 0) {
     t.held_back = "nothing (held_back_fraction 0): no held-back rate";
   } else {
-    t.held_back = "the last " + tuning_number(100.0 * held_back_fraction) +
+    t.held_back = "the last " + format_number<6>(100.0 * held_back_fraction) +
                   " % of the log, in time order (data points " + std::to_string(log.fit) + " to " +
                   std::to_string(log.fit + log.held - 1) + " of " +
                   std::to_string(log.fit + log.held) + ")";
@@ -226,11 +221,11 @@ inline Expected<double> tuning_upper_quantile(std::vector<double> values,
     const double total = std::ceil(need / (1.0 - held_back_fraction));
     return make_error(Errc::too_few_samples,
                       who + ": the fit part has " + std::to_string(values.size()) +
-                          " data points; a false-alarm rate of " + tuning_number(rate) +
+                          " data points; a false-alarm rate of " + format_number<6>(rate) +
                           " per data point over " + std::to_string(components) +
-                          " monitored components at " + tuning_number(100.0 * confidence) +
-                          " % confidence needs at least " + tuning_number(need) +
-                          " (a log of at least " + tuning_number(total) +
+                          " monitored components at " + format_number<6>(100.0 * confidence) +
+                          " % confidence needs at least " + format_number<6>(need) +
+                          " (a log of at least " + format_number<6>(total) +
                           " with the held-back part); log longer or ask for a higher rate");
   }
   const auto kth = values.begin() +

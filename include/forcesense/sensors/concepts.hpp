@@ -33,7 +33,7 @@
 ///     they never return a plausible-looking number from stale kinematics.
 ///   - `check(sample)` never passes a sample with a NaN/Inf value or time stamp, or a component
 ///     at or beyond the sensor's range; it keeps every flag the transport already set. It has
-///     no history, so staleness is judged by `StaleGuard` (signal/filters.hpp), whose fault the
+///     no history, so staleness is judged by `StaleGuard` (signal/stale_guard.hpp), whose fault the
 ///     transport records as `HealthFlag::stale`.
 ///   - Per-cycle members (`internal`, `contact_map`, `check`) are `noexcept`, allocate nothing and
 ///     use fixed-size types only.
@@ -59,7 +59,7 @@ struct SensorSample {
   M value = M::Zero();         ///< the measurement (units and frame: see the policy)
   double stamp = 0.0;          ///< acquisition time [s], monotonic clock of the user's choice
   std::uint32_t sequence = 0;  ///< sample counter from the device or transport (uint32 and
-                               ///< wrapping, as ATI RDT; `StaleGuard` in signal/filters.hpp
+                               ///< wrapping, as ATI RDT; `StaleGuard` in signal/stale_guard.hpp
                                ///< checks it and the stamp, and its verdict sets `stale`)
   HealthFlags status{};        ///< flags already set by the transport (device status word, ...)
 };

@@ -1,7 +1,7 @@
 /// \file
 /// \brief `Filtered<T>`: what every filter of `signal/` returns per sample, so that a NaN, Inf or
 /// stale sample reaches the reactions as a health flag and a NaN value, never as a plausible
-/// number.
+/// number; `FilterSample`, the sample types the filters accept.
 ///
 /// The rule, the same for every filter and every per-cycle call of forcesense (core/health.hpp):
 /// `value` is the filter's output when `status` is `Health::ok`; otherwise `value` is all NaN, so
@@ -28,5 +28,57 @@ struct Filtered {
   /// \brief True when `value` is fresh and computed from valid samples only.
   [[nodiscard]] bool ok() const noexcept { return status == Health::ok; }
 };
+
+/// \brief A sample type the filters accept: `double`, a fixed-size `Eigen::Matrix<double, R, C>`
+/// or `Wrench`. Dynamic-size Eigen types are rejected (they would allocate per sample).
+template <class T>
+concept FilterSample = detail::FilterSample<T>;
+
+namespace detail {
+
+/// Latches a filter's output and implements the `Filtered<T>` rule.
+///
+/// Invariant: `out_.value` is the last value passed to `publish` while `out_.status` is `ok`,
+/// and all NaN otherwise; `faulted_` is true from a `fault()` until the next `publish`, and then
+/// `pending()` reports `fault` rather than `warming_up`.
+template <FilterSample T>
+class OutputLatch {
+ public:
+  /// Back to the state after construction: NaN, warming up, no fault seen.
+  void reset() noexcept {
+    out_ = Filtered<T>{};
+    faulted_ = false;
+  }
+
+  /// A bad sample: NaN, flagged `fault` until the next `publish`.
+  Filtered<T> fault() noexcept {
+    faulted_ = true;
+    out_ = {nan_sample<T>(), Health::fault};
+    return out_;
+  }
+
+  /// Not enough valid samples yet: NaN, `fault` if a fault came since the last `publish`, else
+  /// `warming_up`.
+  Filtered<T> pending() noexcept {
+    out_ = {nan_sample<T>(), faulted_ ? Health::fault : Health::warming_up};
+    return out_;
+  }
+
+  /// A fresh output. Precondition: `value` is finite (the callers check it).
+  Filtered<T> publish(const T& value) noexcept {
+    out_ = {value, Health::ok};
+    faulted_ = false;
+    return out_;
+  }
+
+  /// The latched output.
+  [[nodiscard]] const Filtered<T>& get() const noexcept { return out_; }
+
+ private:
+  Filtered<T> out_{};
+  bool faulted_ = false;
+};
+
+}  // namespace detail
 
 }  // namespace forcesense

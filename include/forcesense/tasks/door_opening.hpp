@@ -19,8 +19,8 @@
 ///   2. calls `step()`, which checks the wrench against the step's limits (`ThresholdMonitor`),
 ///      returns the next end-effector pose and the status with what has been found;
 ///   3. outside the real-time part (it allocates), calls `refit()` when `fit_due()`: the
-///      circle-through-the-first-contact fit with the face-direction prior (`world/fitting.hpp`),
-///      whose result the following cycles use.
+///      circle-through-the-first-contact fit with the face-direction prior
+///      (`world/fit/circle_prior.hpp`), whose result the following cycles use.
 /// A stop (force limit, sensor fault, the arm not following, a step's time or travel exhausted)
 /// is final: the command holds the measured pose and the status names the reason.
 ///
@@ -57,7 +57,7 @@
 #include <forcesense/safety/threshold.hpp>
 #include <forcesense/safety/verdict.hpp>
 #include <forcesense/sensors/six_axis.hpp>
-#include <forcesense/world/fitting.hpp>
+#include <forcesense/world/fit/circle_prior.hpp>
 
 namespace forcesense {
 
