@@ -337,6 +337,23 @@ inline Status cal_check_offset_finite(const SweepOffset& r, const char* what) {
                                           "gain's units and the counts' range");
 }
 
+/// The swept joint's angles `x` [rad] and counts `y` over the sweep (joint 1..dof, checked).
+template <int Dof>
+void sweep_series(const std::vector<Eigen::Matrix<double, Dof, 1>>& q,
+                  const std::vector<Eigen::Matrix<double, Dof, 1>>& counts,
+                  int joint,
+                  Eigen::VectorXd& x,
+                  Eigen::VectorXd& y) {
+  const auto i = static_cast<Eigen::Index>(joint - 1);
+  const auto n = static_cast<Eigen::Index>(q.size());
+  x.resize(n);
+  y.resize(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    x(k) = q[static_cast<std::size_t>(k)](i);
+    y(k) = counts[static_cast<std::size_t>(k)](i);
+  }
+}
+
 }  // namespace detail
 
 /// \brief Offset of revolute joint `joint` by centring the gravity sinusoid of a slow full-turn
@@ -379,14 +396,10 @@ Expected<SweepOffset> offset_from_full_sweep(
   if (Status s = detail::check_sweep(q, counts, joint, gain, options, what, 4); !s) {
     return s.error();
   }
-  const auto i = static_cast<Eigen::Index>(joint - 1);
-  const auto n = static_cast<Eigen::Index>(q.size());
-  Eigen::VectorXd x(n);
-  Eigen::VectorXd y(n);
-  for (Eigen::Index k = 0; k < n; ++k) {
-    x(k) = q[static_cast<std::size_t>(k)](i);
-    y(k) = counts[static_cast<std::size_t>(k)](i);
-  }
+  Eigen::VectorXd x;
+  Eigen::VectorXd y;
+  detail::sweep_series(q, counts, joint, x, y);
+  const Eigen::Index n = x.size();
   const double lo = x.minCoeff();
   const double hi = x.maxCoeff();
   const detail::CalSinusoidCheck chk =
@@ -476,14 +489,10 @@ Expected<SweepOffset> offset_from_extremum(const std::vector<Eigen::Matrix<doubl
   if (Status s = detail::check_sweep(q, counts, joint, gain, options, what, 8); !s) {
     return s.error();
   }
-  const auto i = static_cast<Eigen::Index>(joint - 1);
-  const auto n = static_cast<Eigen::Index>(q.size());
-  Eigen::VectorXd x(n);
-  Eigen::VectorXd y(n);
-  for (Eigen::Index k = 0; k < n; ++k) {
-    x(k) = q[static_cast<std::size_t>(k)](i);
-    y(k) = counts[static_cast<std::size_t>(k)](i);
-  }
+  Eigen::VectorXd x;
+  Eigen::VectorXd y;
+  detail::sweep_series(q, counts, joint, x, y);
+  const Eigen::Index n = x.size();
   const double lo = x.minCoeff();
   const double hi = x.maxCoeff();
   const double we = options.extremum_window;
