@@ -2,6 +2,7 @@
 /// \brief The averaging filters: `BlockAverage<T, N>` (one output per N samples, the thesis'
 /// 10-sample averaging) and `RunningAverage<T, N>` (the mean of the last N, one output per
 /// sample), both within a few ulp of the exact mean.
+///
 /// The rules every filter follows are stated in signal/filters.hpp.
 #pragma once
 

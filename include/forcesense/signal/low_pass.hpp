@@ -1,5 +1,6 @@
 /// \file
 /// \brief `LowPass<T>`: the exponential (first-order lag) low-pass filter.
+///
 /// The rules every filter follows are stated in signal/filters.hpp.
 #pragma once
 

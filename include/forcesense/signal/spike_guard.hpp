@@ -1,5 +1,6 @@
 /// \file
 /// \brief `SpikeGuard<T, N>`: the component-wise median of the last N samples.
+///
 /// The rules every filter follows are stated in signal/filters.hpp.
 #pragma once
 

@@ -1,6 +1,7 @@
 /// \file
 /// \brief `FrameBuilder`: a workpiece frame refined as touches arrive (plane, then edge, then
 /// corner; the thesis' table example, section 5.5).
+///
 /// Conventions, units and the degenerate-geometry rules: world/frames.hpp.
 #pragma once
 

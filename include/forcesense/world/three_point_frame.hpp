@@ -1,6 +1,7 @@
 /// \file
 /// \brief The frame of three touched points with its quality: `frame_from_three_points`,
 /// `ThreePointFrame`, `FrameTolerances`.
+///
 /// Conventions, units and the degenerate-geometry rules: world/frames.hpp.
 #pragma once
 

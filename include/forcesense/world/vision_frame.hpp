@@ -1,6 +1,7 @@
 /// \file
 /// \brief The cabinet's Workpiece frame from vision (cabinet demonstration step 1):
 /// `vision_frame` from the latch point and a line or the cloud points beside it.
+///
 /// Conventions, units and the degenerate-geometry rules: world/frames.hpp.
 ///
 /// The `vision_frame` overloads are templates only so that their bodies (one calls `fit_line`)

@@ -4,7 +4,7 @@
 /// sensors/calibration/joint_torque.hpp.
 ///
 /// Setup code: it may allocate and returns `Expected<...>` whose error message says what to
-/// change; only the `apply`-style members of the calibration structs are per-cycle.
+/// change.
 #pragma once
 
 #include <algorithm>
