@@ -40,13 +40,8 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
-#include <cstdio>
-#include <limits>
-#include <numbers>
-#include <random>
 #include <span>
 #include <string>
-#include <vector>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>

@@ -28,11 +28,9 @@
 /// (−n, −d), so a measurement is flipped to agree with the estimate before fusion.
 #pragma once
 
-#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <limits>
 #include <string_view>
 #include <type_traits>
 #include <variant>

@@ -5,10 +5,7 @@
 /// Conventions, units and the degenerate-geometry rules: world/frames.hpp.
 #pragma once
 
-#include <algorithm>
-#include <array>
 #include <cmath>
-#include <span>
 #include <string>
 
 #include <Eigen/Core>

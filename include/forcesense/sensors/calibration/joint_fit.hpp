@@ -11,8 +11,6 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
-#include <limits>
-#include <numbers>
 #include <string>
 #include <vector>
 

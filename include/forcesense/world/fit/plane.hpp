@@ -2,7 +2,6 @@
 /// \brief Planes by total least squares: `fit_plane`, `PlaneFit`.
 #pragma once
 
-#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <span>
