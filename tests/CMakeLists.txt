@@ -18,6 +18,16 @@ endif()
 target_link_libraries(forcesense_test_support PUBLIC forcesense::forcesense)
 forcesense_set_sanitizers(forcesense_test_support)
 
+# Unity build of the test areas: each area's files are compiled in batches of 8 (CMake's
+# UNITY_BUILD), which parses the shared headers once per batch instead of once per file. Off by
+# default, as CMake advises; the asan-ubsan preset turns it on (the plain and default builds stay
+# per file, so CI builds both ways). Test files therefore keep file-local names unique within
+# their area and take shared helpers from support/. Files with per-source compile options (the -O1
+# files below) are compiled on their own by CMake. The demo and hardware areas stay per file: their
+# files define the same fixtures (`result()`, `Mode`) for different demos and devices.
+option(FORCESENSE_UNITY_TESTS "Compile each test area's files in batches (unity build)" OFF)
+set(forcesense_unity_excluded_areas demo hardware)
+
 function(forcesense_add_test_area area)
   file(GLOB sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cpp")
   if(NOT sources)
@@ -26,6 +36,9 @@ function(forcesense_add_test_area area)
   set(target forcesense_${area}_tests)
   add_executable(${target} ${sources} ${ARGN})
   forcesense_configure_target(${target})
+  if(FORCESENSE_UNITY_TESTS AND NOT area IN_LIST forcesense_unity_excluded_areas)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
+  endif()
   target_link_libraries(${target} PRIVATE forcesense_test_support forcesense_kdl)
   catch_discover_tests(${target} TEST_PREFIX "${area}: " EXTRA_ARGS --rng-seed ${FORCESENSE_TEST_SEED}
                        PROPERTIES LABELS ${area})

@@ -12,6 +12,7 @@
 #include "support/catch.hpp"
 #include "support/chain_samples.hpp"
 #include "support/isolation_fixtures.hpp"
+#include "support/numbers.hpp"
 
 namespace fs = forcesense;
 namespace ft = forcesense::test;
@@ -20,7 +21,7 @@ using Catch::Matchers::WithinRel;
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using forcesense::test::kNaN;
 
 fs::Vector6 true_bias() {
   fs::Vector6 b;

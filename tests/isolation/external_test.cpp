@@ -11,6 +11,7 @@
 #include "support/catch.hpp"
 #include "support/chain_samples.hpp"
 #include "support/isolation_fixtures.hpp"
+#include "support/numbers.hpp"
 #include "support/sensor_archetypes.hpp"
 
 namespace fs = forcesense;
@@ -19,7 +20,7 @@ using Catch::Matchers::WithinAbs;
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using forcesense::test::kNaN;
 
 template <class M>
 bool all_nan(const M& m) {

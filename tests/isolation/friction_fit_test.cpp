@@ -39,7 +39,7 @@ fs::JointFriction<7> true_friction() {
   return f;
 }
 
-const fs::Payload payload{2.0, fs::Vector3(0.01, 0.0, 0.08)};
+const fs::Payload kPayload{2.0, fs::Vector3(0.01, 0.0, 0.08)};
 
 /// q, qd, qdd of joint i at time t: two sines, so that the velocity changes sign and speed.
 void excite(int i, double t, double& q, double& qd, double& qdd) {
@@ -64,7 +64,7 @@ std::vector<Sample> make_log(const std::vector<Sample>& motion,
   for (auto& s : log) {
     REQUIRE(state.update(s.q));
     JV tau;
-    REQUIRE(fs::inverse_dynamics(state, s.qd, s.qdd, ft::K1207i::gravity_base(), payload, tau));
+    REQUIRE(fs::inverse_dynamics(state, s.qd, s.qdd, ft::K1207i::gravity_base(), kPayload, tau));
     for (int i = 0; i < 7; ++i) {
       tau(i) += sigma(i) * noise(rng);
     }
@@ -96,7 +96,7 @@ TEST_CASE(
   const fs::JointFriction<7> truth = true_friction();
   const auto log = make_log(exciting_motion(), truth, sigma, rng);
   const auto fit =
-      fs::identify_friction(ft::K1207i{}, std::span<const Sample>(log), truth.v_smooth, payload);
+      fs::identify_friction(ft::K1207i{}, std::span<const Sample>(log), truth.v_smooth, kPayload);
   REQUIRE(fit.has_value());
   CHECK(fit->samples == samples);
   for (int i = 0; i < 7; ++i) {
@@ -124,7 +124,7 @@ TEST_CASE("identify_friction's sigmas hold in a 200-trial Monte Carlo",
   for (int t = 0; t < trials; ++t) {
     const auto log = make_log(motion, truth, sigma, rng);
     const auto fit =
-        fs::identify_friction(ft::K1207i{}, std::span<const Sample>(log), truth.v_smooth, payload);
+        fs::identify_friction(ft::K1207i{}, std::span<const Sample>(log), truth.v_smooth, kPayload);
     REQUIRE(fit.has_value());
     for (int i = 0; i < 7; ++i) {
       within(i, 0) += std::abs(fit->model.coulomb(i) - truth.coulomb(i)) < 2.0 * fit->coulomb_sd(i);
@@ -157,7 +157,7 @@ TEST_CASE("identify_friction refuses logs that do not excite both terms, naming 
     }
     const auto log = make_log(motion, truth, sigma, rng);
     const auto fit =
-        fs::identify_friction(ft::K1207i{}, std::span<const Sample>(log), truth.v_smooth, payload);
+        fs::identify_friction(ft::K1207i{}, std::span<const Sample>(log), truth.v_smooth, kPayload);
     REQUIRE_FALSE(fit.has_value());
     CHECK(fit.code() == fs::Errc::degenerate);
     CHECK(fit.error().message.find("joint 3") != std::string::npos);
@@ -175,7 +175,7 @@ TEST_CASE("identify_friction refuses logs that do not excite both terms, naming 
     }
     const auto log = make_log(motion, truth, sigma, rng);
     const auto fit =
-        fs::identify_friction(ft::K1207i{}, std::span<const Sample>(log), truth.v_smooth, payload);
+        fs::identify_friction(ft::K1207i{}, std::span<const Sample>(log), truth.v_smooth, kPayload);
     REQUIRE_FALSE(fit.has_value());
     CHECK(fit.code() == fs::Errc::degenerate);
     CHECK(fit.error().message.find("joint 2") != std::string::npos);
@@ -185,7 +185,7 @@ TEST_CASE("identify_friction refuses logs that do not excite both terms, naming 
     motion.resize(9);
     const auto log = make_log(motion, truth, sigma, rng);
     const auto fit =
-        fs::identify_friction(ft::K1207i{}, std::span<const Sample>(log), truth.v_smooth, payload);
+        fs::identify_friction(ft::K1207i{}, std::span<const Sample>(log), truth.v_smooth, kPayload);
     REQUIRE_FALSE(fit.has_value());
     CHECK(fit.code() == fs::Errc::too_few_samples);
   }
@@ -193,7 +193,7 @@ TEST_CASE("identify_friction refuses logs that do not excite both terms, naming 
     auto log = make_log(motion, truth, sigma, rng);
     log[17].tau(4) = std::numeric_limits<double>::quiet_NaN();
     const auto fit =
-        fs::identify_friction(ft::K1207i{}, std::span<const Sample>(log), truth.v_smooth, payload);
+        fs::identify_friction(ft::K1207i{}, std::span<const Sample>(log), truth.v_smooth, kPayload);
     REQUIRE_FALSE(fit.has_value());
     CHECK(fit.code() == fs::Errc::not_finite);
     CHECK(fit.error().message.find("sample 17") != std::string::npos);
@@ -202,7 +202,8 @@ TEST_CASE("identify_friction refuses logs that do not excite both terms, naming 
     const auto log = make_log(motion, truth, sigma, rng);
     JV vs = truth.v_smooth;
     vs(5) = 0.0;
-    const auto fit = fs::identify_friction(ft::K1207i{}, std::span<const Sample>(log), vs, payload);
+    const auto fit =
+        fs::identify_friction(ft::K1207i{}, std::span<const Sample>(log), vs, kPayload);
     REQUIRE_FALSE(fit.has_value());
     CHECK(fit.code() == fs::Errc::invalid_argument);
     CHECK(fit.error().message.find("joint 6") != std::string::npos);

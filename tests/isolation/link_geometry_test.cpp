@@ -22,7 +22,7 @@ using Catch::Matchers::WithinAbs;
 namespace {
 
 // Test value, not robot data: no robot in shared/data publishes link diameters.
-constexpr std::array<double, 7> kRadius{0.06, 0.06, 0.06, 0.06, 0.06, 0.06, 0.06};
+constexpr std::array<double, 7> kLinkRadius{0.06, 0.06, 0.06, 0.06, 0.06, 0.06, 0.06};
 
 double distance_to_segment(const fs::Vector3& p, const fs::Vector3& a, const fs::Vector3& b) {
   const fs::Vector3 d = b - a;
@@ -35,7 +35,7 @@ double distance_to_segment(const fs::Vector3& p, const fs::Vector3& a, const fs:
 
 TEST_CASE("K1207i link capsules run along the D-H segments of rrc_k1207i_dh.csv",
           "[isolation][collision][geometry]") {
-  const auto caps = fs::dh_link_capsules(ft::K1207i{}, kRadius);
+  const auto caps = fs::dh_link_capsules(ft::K1207i{}, kLinkRadius);
   REQUIRE(caps.has_value());
   REQUIRE(caps->size() == 7);
   // Frame i+1's origin in frame i: (a_i, -sin(alpha_i) d_{i+1}, cos(alpha_i) d_{i+1}).
@@ -57,7 +57,7 @@ TEST_CASE("K1207i link capsules run along the D-H segments of rrc_k1207i_dh.csv"
 
 TEST_CASE("the segment end is a fixed point of its link at any joint angles",
           "[isolation][collision][geometry]") {
-  const auto caps = fs::dh_link_capsules(ft::K1207i{}, kRadius);
+  const auto caps = fs::dh_link_capsules(ft::K1207i{}, kLinkRadius);
   REQUIRE(caps.has_value());
   std::mt19937 rng(7);
   ft::K1207iState state;
@@ -74,7 +74,7 @@ TEST_CASE("the segment end is a fixed point of its link at any joint angles",
 
 TEST_CASE("capsule candidates lie on the surface with unit outward normals",
           "[isolation][collision][geometry]") {
-  const auto caps = fs::dh_link_capsules(ft::K1207i{}, kRadius);
+  const auto caps = fs::dh_link_capsules(ft::K1207i{}, kLinkRadius);
   REQUIRE(caps.has_value());
   const double spacing = 0.02;
   const auto cand = fs::capsule_candidates(*caps, spacing);
@@ -103,7 +103,7 @@ TEST_CASE("capsule candidates lie on the surface with unit outward normals",
 
 TEST_CASE("link capsules and candidates reject bad radii and spacings",
           "[isolation][collision][geometry]") {
-  auto radius = kRadius;
+  auto radius = kLinkRadius;
   radius[3] = 0.0;
   const auto bad = fs::dh_link_capsules(ft::K1207i{}, radius);
   REQUIRE_FALSE(bad.has_value());
@@ -112,7 +112,7 @@ TEST_CASE("link capsules and candidates reject bad radii and spacings",
   radius[3] = std::nan("");
   CHECK_FALSE(fs::dh_link_capsules(ft::K1207i{}, radius).has_value());
 
-  const auto caps = fs::dh_link_capsules(ft::K1207i{}, kRadius);
+  const auto caps = fs::dh_link_capsules(ft::K1207i{}, kLinkRadius);
   REQUIRE(caps.has_value());
   CHECK_FALSE(fs::capsule_candidates(*caps, 0.0).has_value());
   CHECK_FALSE(fs::capsule_candidates(*caps, std::nan("")).has_value());

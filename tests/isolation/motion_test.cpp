@@ -30,6 +30,7 @@
 #include "support/catch.hpp"
 #include "support/chain_reference.hpp"
 #include "support/isolation_fixtures.hpp"
+#include "support/numbers.hpp"
 
 namespace fs = forcesense;
 namespace ft = forcesense::test;
@@ -37,7 +38,7 @@ using Catch::Matchers::WithinAbs;
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using forcesense::test::kNaN;
 
 template <class S, class State>
 concept IsolatesInMotion = requires(const S& s,

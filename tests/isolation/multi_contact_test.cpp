@@ -17,6 +17,7 @@
 #include <forcesense/robots/barrett_bh8.hpp>
 
 #include "support/catch.hpp"
+#include "support/numbers.hpp"
 
 namespace fs = forcesense;
 using Catch::Matchers::WithinAbs;
@@ -24,8 +25,8 @@ using Catch::Matchers::WithinRel;
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double deg = std::numbers::pi / 180.0;
+using forcesense::test::deg;
+using forcesense::test::kNaN;
 
 /// Fingertip positions in the palm frame for a spread and one flexure for all fingers.
 std::array<fs::Vector3, 3> fingertips(double spread, double inner) {

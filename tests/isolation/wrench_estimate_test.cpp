@@ -17,6 +17,7 @@
 #include "support/catch.hpp"
 #include "support/chain_samples.hpp"
 #include "support/isolation_fixtures.hpp"
+#include "support/numbers.hpp"
 
 namespace fs = forcesense;
 namespace ft = forcesense::test;
@@ -34,7 +35,7 @@ static_assert(fs::MapsWrenches<PandaJoints, PandaState>);
 static_assert(fs::MapsWrenches<ft::Lwa3Wrist, ft::Lwa3State>);
 static_assert(!fs::MapsWrenches<ft::K1207iSkin, ft::K1207iState>);  // normal-force taxels only
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using forcesense::test::kNaN;
 
 fs::Wrench random_wrench(std::mt19937& rng, double f, double n) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);

@@ -29,6 +29,7 @@
 #include "random_inputs.hpp"
 #include "support/catch.hpp"
 #include "support/isolation_fixtures.hpp"
+#include "support/numbers.hpp"
 
 namespace fs = forcesense;
 namespace ft = forcesense::test;
@@ -37,7 +38,7 @@ namespace ft = forcesense::test;
 
 namespace {
 
-constexpr double inf = std::numeric_limits<double>::infinity();
+using forcesense::test::inf;
 using JV = ft::K1207i::JointVector;
 
 bool all_nan(const auto& m) {

@@ -11,6 +11,7 @@
 
 #include "support/catch.hpp"
 #include "support/chain_reference.hpp"
+#include "support/numbers.hpp"
 
 namespace fs = forcesense;
 namespace ft = forcesense::test;
@@ -18,7 +19,7 @@ using Catch::Matchers::WithinAbs;
 
 namespace {
 
-constexpr double deg = std::numbers::pi / 180.0;
+using forcesense::test::deg;
 // robots/barrett_bh8.md [m]
 constexpr double aw = 0.025;
 constexpr double a1 = 0.050;

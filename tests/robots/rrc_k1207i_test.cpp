@@ -13,13 +13,13 @@ namespace fs = forcesense;
 namespace units = forcesense::units;
 using Catch::Matchers::WithinAbs;
 using Rrc = fs::robots::RrcK1207i;
-using Arm = fs::Chain<Rrc>;
+using K1207iArm = fs::Chain<Rrc>;
 
 namespace {
 
-Arm::JointVector deg_vector(
+K1207iArm::JointVector deg_vector(
     double q1, double q2, double q3, double q4, double q5, double q6, double q7) {
-  Arm::JointVector q;
+  K1207iArm::JointVector q;
   q << units::from_deg(q1), units::from_deg(q2), units::from_deg(q3), units::from_deg(q4),
       units::from_deg(q5), units::from_deg(q6), units::from_deg(q7);
   return q;
@@ -72,13 +72,13 @@ TEST_CASE("the RRC description holds the csv and thesis Table 6-2 values in SI",
     CHECK_THAT(Rrc::limits[i].upper, WithinAbs(limit, 1e-15));
     CHECK_THAT(Rrc::limits[i].lower, WithinAbs(-limit, 1e-15));
   }
-  CHECK(Arm::gravity_base() == fs::Vector3(-9.80665, 0.0, 0.0));
+  CHECK(K1207iArm::gravity_base() == fs::Vector3(-9.80665, 0.0, 0.0));
 }
 
 TEST_CASE("at q = 0 the roll axes are collinear along z0 and the pitch axes are offset",
           "[robots][rrc_k1207i]") {
-  fs::ChainState<Arm> s;
-  REQUIRE(s.update(Arm::JointVector::Zero()));
+  fs::ChainState<K1207iArm> s;
+  REQUIRE(s.update(K1207iArm::JointVector::Zero()));
   for (int roll : {1, 3, 5, 7}) {
     CHECK(s.axis_base(roll).isApprox(fs::Vector3::UnitZ(), 1e-15));
     CHECK(s.origin_base(roll).head<2>().norm() < 1e-15);
@@ -88,7 +88,7 @@ TEST_CASE("at q = 0 the roll axes are collinear along z0 and the pitch axes are 
   CHECK_THAT(s.origin_base(4).head<2>().norm(), WithinAbs(e_off, 1e-15));
   CHECK_THAT(s.origin_base(6).head<2>().norm(), WithinAbs(w_off, 1e-15));
   // Tool plate: upper arm + forearm + plate along z0.
-  CHECK(s.T_base_body(Arm::flange)
+  CHECK(s.T_base_body(K1207iArm::flange)
             .translation()
             .isApprox(fs::Vector3(0.0, 0.0, upper + fore + plate), 1e-14));
 }
@@ -120,9 +120,9 @@ TEST_CASE("gravity torques match the hand calculation in [0, 90, 0, -90, 0, 0, 0
   const double o6z = s_off + e_off + fore;
   const double tau6 = g0 * (m6 * (z6 - o6z) + m7 * (z7 - o6z));
 
-  fs::ChainState<Arm> s;
+  fs::ChainState<K1207iArm> s;
   REQUIRE(s.update(deg_vector(0, 90, 0, -90, 0, 0, 0)));
-  Arm::JointVector tau;
+  K1207iArm::JointVector tau;
   REQUIRE(fs::gravity_torques(s, tau));
   CHECK_THAT(tau[0], WithinAbs(0.0, 1e-12));
   CHECK_THAT(tau[1], WithinAbs(tau2, 1e-10));
@@ -171,9 +171,9 @@ TEST_CASE("gravity torques match the hand calculation in [-90, 90, 0, -90, 0, -9
   const double o5y = -(s_off + upper + e_off);
   const double tau5 = -g0 * (m5 * (y5 - o5y) + m6 * (y6 - o5y) + m7 * (y7 - o5y));
 
-  fs::ChainState<Arm> s;
+  fs::ChainState<K1207iArm> s;
   REQUIRE(s.update(deg_vector(-90, 90, 0, -90, 0, -90, 0)));
-  Arm::JointVector tau;
+  K1207iArm::JointVector tau;
   REQUIRE(fs::gravity_torques(s, tau));
   CHECK_THAT(tau[0], WithinAbs(tau1, 1e-10));
   CHECK_THAT(tau[1], WithinAbs(0.0, 1e-12));

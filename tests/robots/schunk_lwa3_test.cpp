@@ -14,7 +14,7 @@ namespace fs = forcesense;
 namespace ft = forcesense::test;
 using Catch::Matchers::WithinAbs;
 using Lwa3 = fs::robots::SchunkLwa3;
-using Arm = fs::Chain<Lwa3>;
+using Lwa3Arm = fs::Chain<Lwa3>;
 
 TEST_CASE("the LWA3 description holds the csv values in SI", "[robots][schunk_lwa3]") {
   constexpr double deg = std::numbers::pi / 180.0;
@@ -38,9 +38,9 @@ TEST_CASE("the LWA3 description holds the csv values in SI", "[robots][schunk_lw
 TEST_CASE("LWA3 shoulder, elbow and wrist axes intersect at fixed distances in any pose",
           "[robots][schunk_lwa3]") {
   std::mt19937 rng(Catch::rngSeed());
-  fs::ChainState<Arm> s;
+  fs::ChainState<Lwa3Arm> s;
   for (int trial = 0; trial < 20; ++trial) {
-    REQUIRE(s.update(ft::random_q<Arm>(rng)));
+    REQUIRE(s.update(ft::random_q<Lwa3Arm>(rng)));
     CHECK(s.origin_base(1).norm() < 1e-15);
     CHECK(s.origin_base(2).norm() < 1e-15);
     CHECK((s.origin_base(3) - s.origin_base(4)).norm() < 1e-15);
@@ -50,8 +50,8 @@ TEST_CASE("LWA3 shoulder, elbow and wrist axes intersect at fixed distances in a
     CHECK_THAT((s.origin_base(7) - s.origin_base(5)).norm(), WithinAbs(0.1927, 1e-14));
   }
   // q = 0: the arm hangs along -z0.
-  REQUIRE(s.update(Arm::JointVector::Zero()));
-  CHECK(s.T_base_body(Arm::flange).translation().isApprox(fs::Vector3(0, 0, -0.9172), 1e-14));
+  REQUIRE(s.update(Lwa3Arm::JointVector::Zero()));
+  CHECK(s.T_base_body(Lwa3Arm::flange).translation().isApprox(fs::Vector3(0, 0, -0.9172), 1e-14));
 }
 
 TEST_CASE("LWA3 gravity in frame 0 follows from the cabinet-demo mounting",
@@ -65,14 +65,14 @@ TEST_CASE("LWA3 gravity in frame 0 follows from the cabinet-demo mounting",
   const Eigen::Matrix3d R_M_0 = Eigen::Vector3d(-1, -1, 1).asDiagonal();
   const fs::Vector3 g_global(0.0, 0.0, -9.80665);
   const fs::Vector3 g_0 = (R_G_M * R_M_0).transpose() * g_global;
-  CHECK((Arm::gravity_base() - g_0).norm() < 1e-14);
-  CHECK_THAT(Arm::gravity_base().norm(), WithinAbs(9.80665, 1e-14));
+  CHECK((Lwa3Arm::gravity_base() - g_0).norm() < 1e-14);
+  CHECK_THAT(Lwa3Arm::gravity_base().norm(), WithinAbs(9.80665, 1e-14));
   // The mount helpers agree with the same construction and put frame 0 250 mm below the flange.
   const fs::Isometry3 T_G_0 = Lwa3::T_global_base_cabinet_demo();
   CHECK(T_G_0.linear().isApprox(R_G_M * R_M_0, 1e-15));
   CHECK((T_G_0.translation() - (fs::Vector3(0.47, 0.0, 0.42) + R_G_M * fs::Vector3(0, 0, -0.25)))
             .norm() < 1e-15);
-  Arm arm;
+  Lwa3Arm arm;
   arm.T_world_base = T_G_0;
   CHECK((arm.gravity_world() - g_global).norm() < 1e-14);
 }

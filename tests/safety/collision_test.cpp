@@ -11,6 +11,7 @@
 
 #include "support/catch.hpp"
 #include "support/isolation_fixtures.hpp"
+#include "support/numbers.hpp"
 
 namespace fs = forcesense;
 namespace ft = forcesense::test;
@@ -20,7 +21,7 @@ using Detector = fs::CollisionDetector<Joints>;
 
 namespace {
 
-constexpr double inf = std::numeric_limits<double>::infinity();
+using forcesense::test::inf;
 
 // Thesis Table 6-4 (shared/data/thesis/rrc_k1207i_thresholds.csv) [in lbf]; joint 7 unused.
 JV rrc_thresholds() {

@@ -21,16 +21,17 @@
 #include "support/catch.hpp"
 #include "support/chain_samples.hpp"
 #include "support/isolation_fixtures.hpp"
+#include "support/numbers.hpp"
 
 namespace fs = forcesense;
 namespace ft = forcesense::test;
 
 namespace {
 
-constexpr double inf = std::numeric_limits<double>::infinity();
+using forcesense::test::inf;
 
 // Thesis Table 6-4 (shared/data/thesis/rrc_k1207i_thresholds.csv) [in lbf]; joint 7 unused.
-ft::K1207i::JointVector rrc_thresholds() {
+ft::K1207i::JointVector table_6_4_thresholds() {
   ft::K1207i::JointVector t;
   t << 200, 100, 60, 90, 10, 10, inf;
   return t.unaryExpr([](double v) { return fs::units::from_inlbf(v); });
@@ -261,10 +262,10 @@ TEST_CASE("a NaN input is never reported as a small undetected force", "[safety]
   q(3) = nan;
   CHECK_FALSE(s.update(q));
   expect_nan(fs::worst_undetected_force(joints, s, ft::K1207i::flange, fs::Vector3::Zero(),
-                                        rrc_thresholds()));
+                                        table_6_4_thresholds()));
   expect_nan(fs::undetected_force_along(joints, s, ft::K1207i::flange, fs::Vector3::Zero(),
-                                        rrc_thresholds(), fs::Vector3::UnitX()));
-  for (const auto& p : fs::detectability_map(joints, s, rrc_thresholds())) {
+                                        table_6_4_thresholds(), fs::Vector3::UnitX()));
+  for (const auto& p : fs::detectability_map(joints, s, table_6_4_thresholds())) {
     CHECK(std::isnan(p.worst.force_n));
   }
 }
@@ -278,7 +279,7 @@ TEST_CASE(
     const auto joints = ft::k1207i_joints();
     ft::K1207iState s;
     for (const int body : {5, 6, 7, ft::K1207i::flange, ft::K1207i::tool}) {
-      check_against_brute_force(joints, s, rrc_thresholds(), body, 4, rng);
+      check_against_brute_force(joints, s, table_6_4_thresholds(), body, 4, rng);
     }
   }
   SECTION("Schunk LWA3 with a six-axis wrist sensor, contacts on the tool") {
@@ -313,7 +314,7 @@ TEST_CASE(
     "thresholds, against a finite-difference Jacobian",
     "[safety][sensitivity][thesis]") {
   const auto joints = ft::k1207i_joints();
-  const ft::K1207i::JointVector thr = rrc_thresholds();
+  const ft::K1207i::JointVector thr = table_6_4_thresholds();
   const auto pose = [](std::initializer_list<double> deg) {
     ft::K1207i::JointVector q;
     int i = 0;
@@ -379,12 +380,12 @@ TEST_CASE(
   const auto joints = ft::k1207i_joints();
   ft::K1207iState s;
   REQUIRE(s.update(ft::K1207i::JointVector::Constant(0.4)));
-  const auto map = fs::detectability_map(joints, s, rrc_thresholds(), 4);
+  const auto map = fs::detectability_map(joints, s, table_6_4_thresholds(), 4);
   // 7 links x 4 points, and the tool coincides with the flange (no tool): one point.
   REQUIRE(map.size() == 7U * 4U + 1U);
   for (const auto& p : map) {
     // Each entry is the policy-level worst case at that point, and the point lies on its body.
-    const auto w = fs::worst_undetected_force(joints, s, p.body, p.point, rrc_thresholds());
+    const auto w = fs::worst_undetected_force(joints, s, p.body, p.point, table_6_4_thresholds());
     CHECK((w.force_n == p.worst.force_n || (std::isnan(w.force_n) && std::isnan(p.worst.force_n))));
     CHECK_THAT((s.T_base_body(p.body) * p.point - p.point_base).norm(),
                Catch::Matchers::WithinAbs(0.0, 1e-12));

@@ -10,6 +10,7 @@
 
 #include "support/catch.hpp"
 #include "support/isolation_fixtures.hpp"
+#include "support/numbers.hpp"
 
 namespace fs = forcesense;
 namespace ft = forcesense::test;
@@ -19,7 +20,7 @@ using Monitor = fs::ThresholdMonitor<Wrist>;
 
 namespace {
 
-constexpr double inf = std::numeric_limits<double>::infinity();
+using forcesense::test::inf;
 
 // The cabinet demo's limit: 4 lbf on the contact force in every step
 // (shared/data/thesis/cabinet_demo.md); 1 lbf as the contact level, 10 % hysteresis.

@@ -13,6 +13,7 @@
 #include <forcesense/safety/tuning.hpp>
 
 #include "support/catch.hpp"
+#include "support/numbers.hpp"
 
 namespace fs = forcesense;
 using V3 = Eigen::Matrix<double, 3, 1>;
@@ -20,7 +21,7 @@ using V2 = Eigen::Matrix<double, 2, 1>;
 
 namespace {
 
-constexpr double inf = std::numeric_limits<double>::infinity();
+using forcesense::test::inf;
 
 // Two-sided Gaussian quantile: the t with P(|Z| > t) = a, by bisection on erfc (independent of
 // the header, which never assumes a distribution).

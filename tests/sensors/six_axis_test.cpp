@@ -36,7 +36,7 @@ fs::Isometry3 random_pose(std::mt19937& rng, double reach) {
   return T;
 }
 
-Arm::JointVector random_q(std::mt19937& rng) {
+Arm::JointVector random_joints(std::mt19937& rng) {
   std::uniform_real_distribution<double> u(-std::numbers::pi, std::numbers::pi);
   Arm::JointVector q;
   for (Eigen::Index i = 0; i < Arm::dof; ++i) {
@@ -45,7 +45,7 @@ Arm::JointVector random_q(std::mt19937& rng) {
   return q;
 }
 
-fs::Vector3 random_vector(std::mt19937& rng, double scale) {
+fs::Vector3 random_offset(std::mt19937& rng, double scale) {
   std::uniform_real_distribution<double> u(-scale, scale);
   return {u(rng), u(rng), u(rng)};
 }
@@ -79,13 +79,13 @@ TEST_CASE(
       Arm arm;
       arm.T_flange_tool = random_pose(rng, 0.2);
       State state(arm);
-      REQUIRE(state.update(random_q(rng)));
+      REQUIRE(state.update(random_joints(rng)));
       auto wrist = Wrist::make(mount, random_pose(rng, 0.1), fs::ati_gamma_si_130_10);
       REQUIRE(wrist.has_value());
       std::uniform_int_distribution<int> pick(0, Arm::tool);
       const int body = pick(rng);
-      const fs::Vector3 p_body = random_vector(rng, 0.3);
-      const fs::Vector3 f = random_vector(rng, 50.0);
+      const fs::Vector3 p_body = random_offset(rng, 0.3);
+      const fs::Vector3 f = random_offset(rng, 50.0);
       const fs::Vector6 predicted = wrist->contact_map(state, body, p_body) * f;
       // Independent pose of the sensor: forward kinematics of the mount times its transform.
       const fs::Isometry3 T_base_sensor =
@@ -118,11 +118,11 @@ TEST_CASE(
       Arm arm;
       arm.T_flange_tool = random_pose(rng, 0.15);
       State state(arm);
-      REQUIRE(state.update(random_q(rng)));
-      const fs::ToolLoad tool{mass(rng), random_vector(rng, 0.1)};
+      REQUIRE(state.update(random_joints(rng)));
+      const fs::ToolLoad tool{mass(rng), random_offset(rng, 0.1)};
       auto wrist = Wrist::make(mount, random_pose(rng, 0.05), fs::ati_gamma_us_30_100, tool);
       REQUIRE(wrist.has_value());
-      const fs::Payload payload{mass(rng), random_vector(rng, 0.1)};
+      const fs::Payload payload{mass(rng), random_offset(rng, 0.1)};
       const fs::Vector3 g = Arm::gravity_base();
       const fs::Isometry3 T_base_sensor =
           fs::forward_kinematics(state, mount) * wrist->T_body_sensor();

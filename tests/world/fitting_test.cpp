@@ -19,7 +19,9 @@
 #include <forcesense/world/fitting.hpp>
 
 #include "support/catch.hpp"
+#include "support/checks.hpp"
 #include "support/compiled_fits.hpp"
+#include "support/numbers.hpp"
 
 using Catch::Matchers::WithinAbs;
 using Catch::Matchers::WithinRel;
@@ -37,10 +39,10 @@ using forcesense::PolynomialOptions;
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using forcesense::test::kNaN;
 
 // Chi-square quantiles (Abramowitz and Stegun table 26.8): P(chi2_k <= q) = 0.95.
-constexpr double kChi2_95_2 = 5.991;
+constexpr double kChi2_2dof_95 = 5.991;
 constexpr double kChi2_95_3 = 7.815;
 constexpr double kChi2_95_4 = 9.488;
 
@@ -50,14 +52,14 @@ constexpr double kChi2_95_4 = 9.488;
 // with 60 points (dof >= 57) its 95 % chi-square region still holds >= 94 %, inside the band,
 // whereas with ~20 points it would hold only ~91 %. Each coverage test checks sigma known and
 // sigma estimated on the same data.
-constexpr int kTrials = 1000;
+constexpr int kFitTrials = 1000;
 constexpr double kCoverLow = 0.92;
 constexpr double kCoverHigh = 0.98;
 
 // Checks the coverage counts of (sigma known, sigma estimated) against the band.
 void check_coverage(const std::array<int, 2>& inside) {
-  const double known = inside[0] / static_cast<double>(kTrials);
-  const double estimated = inside[1] / static_cast<double>(kTrials);
+  const double known = inside[0] / static_cast<double>(kFitTrials);
+  const double estimated = inside[1] / static_cast<double>(kFitTrials);
   INFO("coverage with sigma known " << known << ", estimated " << estimated);
   CHECK(known >= kCoverLow);
   CHECK(known <= kCoverHigh);
@@ -65,11 +67,7 @@ void check_coverage(const std::array<int, 2>& inside) {
   CHECK(estimated <= kCoverHigh);
 }
 
-void check_contains(const std::string& message, const std::string& part) {
-  INFO("message: " << message);
-  INFO("expected to contain: " << part);
-  CHECK(message.find(part) != std::string::npos);
-}
+using forcesense::test::check_contains;
 
 Vector2d gauss2(std::mt19937& rng, double sd) {
   std::normal_distribution<double> n(0.0, sd);
@@ -225,7 +223,7 @@ TEST_CASE("a noisy 2-D line lies inside its reported 95 % ellipse at the stated 
   std::array<int, 2> inside{};
   FitOptions known;
   known.point_sd = 0.01;
-  for (int trial = 0; trial < kTrials; ++trial) {
+  for (int trial = 0; trial < kFitTrials; ++trial) {
     const Vector2d p0(u(rng), u(rng));
     const double theta = std::numbers::pi * u(rng);
     const Vector2d d(std::cos(theta), std::sin(theta));
@@ -244,7 +242,7 @@ TEST_CASE("a noisy 2-D line lies inside its reported 95 % ellipse at the stated 
                                d.dot(fit->direction));
       dang = std::remainder(dang, std::numbers::pi);
       const Vector2d e(off, dang);
-      if (e.dot(fit->covariance.inverse() * e) <= kChi2_95_2) {
+      if (e.dot(fit->covariance.inverse() * e) <= kChi2_2dof_95) {
         ++inside[v];
       }
     }
@@ -276,7 +274,7 @@ TEST_CASE("a 3-D line fit recovers lines and lies inside its 95 % ellipsoid at t
     std::array<int, 2> inside{};
     FitOptions known;
     known.point_sd = 0.005;
-    for (int trial = 0; trial < kTrials; ++trial) {
+    for (int trial = 0; trial < kFitTrials; ++trial) {
       const Vector3d p0 = gauss3(rng, 0.5);
       const Vector3d d = random_unit(rng);
       std::vector<Vector3d> pts;
@@ -426,7 +424,7 @@ TEST_CASE("a noisy plane lies inside its reported 95 % ellipsoid at the stated r
   std::array<int, 2> inside{};
   FitOptions known;
   known.point_sd = 0.002;
-  for (int trial = 0; trial < kTrials; ++trial) {
+  for (int trial = 0; trial < kFitTrials; ++trial) {
     const Vector3d n = random_unit(rng);
     const Vector3d p0 = gauss3(rng, 1.0);
     const Vector3d a = n.unitOrthogonal();
@@ -599,7 +597,7 @@ TEST_CASE("a noisy circle lies inside the geometric fit's 95 % ellipsoid at the 
   std::uniform_real_distribution<double> u(-std::numbers::pi, std::numbers::pi);
   int inside = 0;
   int inside_known = 0;
-  for (int trial = 0; trial < kTrials; ++trial) {
+  for (int trial = 0; trial < kFitTrials; ++trial) {
     const Vector2d c = gauss2(rng, 1.0);
     auto pts = arc_points(c, 0.3, u(rng), 2.0, 60);
     for (auto& p : pts) {
@@ -694,7 +692,7 @@ TEST_CASE("a 3-D circle fit recovers a tilted circle and its uncertainty covers 
     std::array<int, 2> inside{};
     CircleFitOptions known;
     known.point_sd = 0.002;
-    for (int trial = 0; trial < kTrials; ++trial) {
+    for (int trial = 0; trial < kFitTrials; ++trial) {
       const Vector3d n = random_unit(rng);
       const Vector3d a = n.unitOrthogonal();
       const Vector3d b = n.cross(a);
@@ -848,7 +846,7 @@ TEST_CASE("the prior circle fit finds the side and covers the truth on short noi
       ++right_side;
     }
     const Vector2d e = fit->circle.centre - c;
-    if (e.dot(fit->circle.centre_covariance().inverse() * e) <= kChi2_95_2) {
+    if (e.dot(fit->circle.centre_covariance().inverse() * e) <= kChi2_2dof_95) {
       ++inside;
     }
   }

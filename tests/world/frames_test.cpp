@@ -16,6 +16,7 @@
 #include <forcesense/world/model.hpp>
 
 #include "support/catch.hpp"
+#include "support/checks.hpp"
 #include "support/compiled_fits.hpp"
 #include "support/definiteness.hpp"
 
@@ -30,11 +31,7 @@ using forcesense::Vector3;
 namespace {
 
 // Checks that an error message names what it should (works with Catch2 v2 and v3).
-void check_contains(const std::string& message, const std::string& part) {
-  INFO("message: " << message);
-  INFO("expected to contain: " << part);
-  CHECK(message.find(part) != std::string::npos);
-}
+using forcesense::test::check_contains;
 
 void check_near(const Vector3& a, const Vector3& b, double tol) {
   CHECK_THAT((a - b).norm(), WithinAbs(0.0, tol));
@@ -49,7 +46,7 @@ double position_error(const Isometry3& a, const Isometry3& b) {
   return (a.translation() - b.translation()).norm();
 }
 
-Vector3 gaussian_vector(std::mt19937& rng, double sd) {
+Vector3 gaussian_offset(std::mt19937& rng, double sd) {
   std::normal_distribution<double> n(0.0, sd);
   return {n(rng), n(rng), n(rng)};
 }
@@ -95,9 +92,9 @@ TEST_CASE("the three-point frame matches hand-computed frames (equations 5-23 to
   SECTION("random points: orthonormal, right-handed, p2 on +x, p3 in the x-y plane at +y") {
     std::mt19937 rng(Catch::rngSeed());
     for (int i = 0; i < 200; ++i) {
-      const Vector3 p1 = gaussian_vector(rng, 1.0);
-      const Vector3 p2 = gaussian_vector(rng, 1.0);
-      const Vector3 p3 = gaussian_vector(rng, 1.0);
+      const Vector3 p1 = gaussian_offset(rng, 1.0);
+      const Vector3 p2 = gaussian_offset(rng, 1.0);
+      const Vector3 p3 = gaussian_offset(rng, 1.0);
       auto T = forcesense::frame_from_three_points(p1, p2, p3);
       if (!T) {
         CHECK(T.code() == Errc::degenerate);
@@ -184,7 +181,7 @@ TEST_CASE("plane, edge and corner touches recover a synthetic table frame step b
   for (int trial = 0; trial < 200; ++trial) {
     const Isometry3 T_true = random_pose(rng);
     auto touch = [&](double x, double y, double z) {
-      return Vector3(T_true * Vector3(x, y, z) + gaussian_vector(rng, sd));
+      return Vector3(T_true * Vector3(x, y, z) + gaussian_offset(rng, sd));
     };
     // A vision guess off by 6 degrees about the workpiece x axis and 8 about z, and by
     // (3, -4, 5) cm: every step below has something to correct.
@@ -412,7 +409,7 @@ TEST_CASE("the vision frame from 20 noisy cloud points beside the latch",
         if (k >= -1 && k <= 1) {
           continue;  // the latch itself
         }
-        cloud.push_back(latch + 0.01 * k * x_true + gaussian_vector(rng, sd));
+        cloud.push_back(latch + 0.01 * k * x_true + gaussian_offset(rng, sd));
       }
       REQUIRE(cloud.size() == 20);
       auto f = forcesense::vision_frame(latch, cloud, options);
@@ -449,7 +446,7 @@ TEST_CASE("the vision frame from 20 noisy cloud points beside the latch",
   SECTION("cloud points above and below the latch (a vertical line) are refused") {
     std::vector<Vector3> cloud;
     for (int k = 2; k <= 21; ++k) {
-      cloud.push_back(Vector3(0.9, -0.1, 0.75 + 0.01 * k) + gaussian_vector(rng, sd));
+      cloud.push_back(Vector3(0.9, -0.1, 0.75 + 0.01 * k) + gaussian_offset(rng, sd));
     }
     auto f = forcesense::vision_frame(Vector3(0.9, -0.1, 0.75), cloud, options);
     REQUIRE_FALSE(f.has_value());
@@ -480,7 +477,7 @@ TEST_CASE("a plane fitted to many touches fixes z better than three touches", "[
   for (int trial = 0; trial < trials; ++trial) {
     const Isometry3 T_true = random_pose(rng);
     auto touch = [&](double x, double y, double z) {
-      return Vector3(T_true * Vector3(x, y, z) + gaussian_vector(rng, sd));
+      return Vector3(T_true * Vector3(x, y, z) + gaussian_offset(rng, sd));
     };
     const Vector3 z_true = T_true.linear().col(2);
     FrameBuilder three(T_true);

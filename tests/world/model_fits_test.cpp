@@ -19,6 +19,7 @@
 
 #include "support/catch.hpp"
 #include "support/compiled_fits.hpp"
+#include "support/numbers.hpp"
 
 using Catch::Matchers::WithinAbs;
 using Catch::Matchers::WithinRel;
@@ -32,7 +33,7 @@ using forcesense::WorldModel;
 
 namespace {
 
-constexpr double deg = std::numbers::pi / 180.0;
+using forcesense::test::deg;
 
 Vector3 gaussian_vector(std::mt19937& rng, double sd) {
   std::normal_distribution<double> n(0.0, sd);

@@ -24,7 +24,9 @@
 #include <forcesense/world/model.hpp>
 
 #include "support/catch.hpp"
+#include "support/checks.hpp"
 #include "support/definiteness.hpp"
+#include "support/numbers.hpp"
 
 using Catch::Matchers::WithinAbs;
 using Catch::Matchers::WithinRel;
@@ -45,13 +47,9 @@ using forcesense::WorldModel;
 
 namespace {
 
-constexpr double deg = std::numbers::pi / 180.0;
+using forcesense::test::deg;
 
-void check_contains(const std::string& message, const std::string& part) {
-  INFO("message: " << message);
-  INFO("expected to contain: " << part);
-  CHECK(message.find(part) != std::string::npos);
-}
+using forcesense::test::check_contains;
 
 // Chi-square CDF for integer k by the recurrence P(k+2, x) = P(k, x) - (x/2)^(k/2) e^(-x/2) /
 // Γ(k/2 + 1), from P(1, x) = erf(sqrt(x/2)) and P(2, x) = 1 - e^(-x/2).
@@ -78,7 +76,7 @@ const double three_sigma_probability = std::erf(3.0 / std::sqrt(2.0));  // 0.997
 
 // The consistency trials check the filter itself, so they fuse past the gate (which would refuse
 // ~0.3 % of them); the gate has its own tests.
-forcesense::FuseOptions forced() {
+forcesense::FuseOptions forced_fuse() {
   forcesense::FuseOptions o;
   o.force = true;
   return o;
@@ -117,7 +115,7 @@ Vector3 tilt(const Vector3& n, const Eigen::Vector2d& t) {
 }
 
 // Tilts of v in the projective chart at n (sign of v made to agree with n).
-Eigen::Vector2d tilts_of(const Vector3& n, Vector3 v) {
+Eigen::Vector2d tilts_about(const Vector3& n, Vector3 v) {
   if (n.dot(v) < 0.0) {
     v = -v;
   }
@@ -262,7 +260,7 @@ TEST_CASE("point fusion is consistent: error within the reported 3 sigma in >= 9
     touch.position = truth + draw<3>(rng, touch.covariance);
     WorldModel model(4);
     REQUIRE(model.add("latch", vision, Source::vision, 0.0).ok());
-    const auto r = model.fuse("latch", touch, Source::touch, 1.0, forced());
+    const auto r = model.fuse("latch", touch, Source::touch, 1.0, forced_fuse());
     REQUIRE(r.ok());
     const PointFeature& f = *model.find<PointFeature>("latch");
     stats.add(truth - f.position, f.covariance, r.nis);
@@ -304,12 +302,12 @@ TEST_CASE("plane fusion is consistent and shrinks the covariance",
     }
     WorldModel model(4);
     REQUIRE(model.add("door_face", vision, Source::vision, 0.0).ok());
-    const auto r = model.fuse("door_face", touch, Source::touch, 1.0, forced());
+    const auto r = model.fuse("door_face", touch, Source::touch, 1.0, forced_fuse());
     REQUIRE(r.ok());
     const PlaneFeature& f = *model.find<PlaneFeature>("door_face");
     Eigen::Vector3d e;
     const double s = f.normal.dot(n_true) < 0.0 ? -1.0 : 1.0;
-    e << tilts_of(f.normal, n_true), s * d_true - f.offset;
+    e << tilts_about(f.normal, n_true), s * d_true - f.offset;
     stats.add(e, f.covariance, r.nis);
     if (trial < 50) {
       // Fused covariance smaller than either input, both expressed in the fused chart.
@@ -353,14 +351,14 @@ TEST_CASE("line (hinge axis) fusion is consistent", "[world][model][line][fusion
     }
     WorldModel model(4);
     REQUIRE(model.add("hinge", vision, Source::vision, 0.0).ok());
-    const auto r = model.fuse("hinge", touch, Source::touch, 1.0, forced());
+    const auto r = model.fuse("hinge", touch, Source::touch, 1.0, forced_fuse());
     REQUIRE(r.ok());
     const LineFeature& f = *model.find<LineFeature>("hinge");
     // Where the true line crosses the plane through f.point perpendicular to f.direction.
     const Vector3 q =
         p_true + u_true * (f.direction.dot(f.point - p_true) / f.direction.dot(u_true));
     Eigen::Vector4d e;
-    e << tilts_of(f.direction, u_true), tangent_basis(f.direction).transpose() * (q - f.point);
+    e << tilts_about(f.direction, u_true), tangent_basis(f.direction).transpose() * (q - f.point);
     stats.add(e, f.covariance, r.nis);
   }
   stats.check();
@@ -400,11 +398,11 @@ TEST_CASE("circle (door arc and hinge) fusion is consistent and shrinks the cova
     }
     WorldModel model(4);
     REQUIRE(model.add("door_arc", vision, Source::vision, 0.0).ok());
-    const auto r = model.fuse("door_arc", touch, Source::touch, 1.0, forced());
+    const auto r = model.fuse("door_arc", touch, Source::touch, 1.0, forced_fuse());
     REQUIRE(r.ok());
     const CircleFeature& f = *model.find<CircleFeature>("door_arc");
     Eigen::Matrix<double, 6, 1> e;
-    e << c_true - f.centre, r_true - f.radius, tilts_of(f.axis, a_true);
+    e << c_true - f.centre, r_true - f.radius, tilts_about(f.axis, a_true);
     stats.add(e, f.covariance, r.nis);
     if (trial < 50) {
       const auto Pv = tilts_to_chart<6>(vision.covariance, vision.axis, f.axis, 4);
@@ -441,7 +439,7 @@ TEST_CASE("frame fusion is consistent", "[world][model][frame][fusion]") {
     const FrameFeature touch = measure(1e-3, 0.3 * deg);
     WorldModel model(4);
     REQUIRE(model.add("workpiece", vision, Source::vision, 0.0).ok());
-    const auto r = model.fuse("workpiece", touch, Source::touch, 1.0, forced());
+    const auto r = model.fuse("workpiece", touch, Source::touch, 1.0, forced_fuse());
     REQUIRE(r.ok());
     const FrameFeature& f = *model.find<FrameFeature>("workpiece");
     const Eigen::AngleAxisd aa(T_true.linear() * f.T_world_frame.linear().transpose());
@@ -471,7 +469,7 @@ TEST_CASE("curve fusion is consistent and refuses another order", "[world][model
     touch.coefficients = truth + draw<3>(rng, Pt);
     WorldModel model(2);
     REQUIRE(model.add("profile", vision, Source::vision, 0.0).ok());
-    const auto r = model.fuse("profile", touch, Source::touch, 1.0, forced());
+    const auto r = model.fuse("profile", touch, Source::touch, 1.0, forced_fuse());
     REQUIRE(r.ok());
     const CurveFeature& f = *model.find<CurveFeature>("profile");
     REQUIRE(f.order() == 2);
