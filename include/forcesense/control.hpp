@@ -5,6 +5,7 @@
 #pragma once
 
 #include <forcesense/control/admittance.hpp>
-#include <forcesense/control/force_to_position.hpp>
+#include <forcesense/control/hybrid.hpp>
 #include <forcesense/control/stiffness.hpp>
 #include <forcesense/control/task.hpp>
+#include <forcesense/control/wrench_nulling.hpp>

@@ -151,4 +151,16 @@ class StiffnessEstimator {
   int pairs_ = 0;
 };
 
+namespace detail {
+
+/// The largest gain the loop bound allows for stiffness k (Inf when k is 0: unknown).
+inline double gain_bound(double k, double margin, int delay) noexcept {
+  if (!(k > 0.0)) {
+    return std::numeric_limits<double>::infinity();
+  }
+  return margin * monotone_loop_gain(delay) / k;
+}
+
+}  // namespace detail
+
 }  // namespace forcesense

@@ -86,6 +86,17 @@ HealthFlags command_health(const TaskMeasurement& m, const Decision<N>& guard) n
   return h;
 }
 
+/// Soft deadband: shrinks e toward zero by `band`.
+inline double deadband(double e, double band) noexcept {
+  if (e > band) {
+    return e - band;
+  }
+  if (e < -band) {
+    return e + band;
+  }
+  return 0.0;
+}
+
 }  // namespace detail
 
 /// \brief One cycle's command of a control law.
