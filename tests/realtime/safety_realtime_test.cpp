@@ -11,6 +11,7 @@
 #include <forcesense/isolation/bias.hpp>
 #include <forcesense/isolation/external.hpp>
 #include <forcesense/safety/collision.hpp>
+#include <forcesense/safety/force_limits.hpp>
 #include <forcesense/safety/sensitivity.hpp>
 #include <forcesense/safety/threshold.hpp>
 

@@ -15,6 +15,7 @@
 #include <forcesense/core/units.hpp>
 #include <forcesense/robots/barrett_bh8.hpp>
 #include <forcesense/robots/franka_panda.hpp>
+#include <forcesense/safety/force_limits.hpp>
 #include <forcesense/safety/sensitivity.hpp>
 #include <forcesense/sensors/joint_torque_array.hpp>
 
