@@ -235,13 +235,11 @@ class Admittance {
   [[nodiscard]] ControlCommand update(const TaskMeasurement& m,
                                       const Decision<N>& guard,
                                       const Wrench& desired = Wrench::Zero()) noexcept {
-    ControlCommand c;
-    c.verdict = guard.verdict;
-    c.health = detail::command_health(m, guard);
+    ControlCommand c = detail::guarded_command(m, guard);
     if (!desired.all_finite()) {
       c.health.set(HealthFlag::invalid_input);
     }
-    if (!c.health.ok() || must_stop(guard.verdict)) {
+    if (!c.ok()) {
       stop();
       return c;
     }

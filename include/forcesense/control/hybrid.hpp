@@ -306,10 +306,8 @@ class HybridForceController {
   /// \note Real-time: noexcept, no allocation. Thesis Figure 5-7; Craig ch. 11.
   template <int N>
   [[nodiscard]] ControlCommand update(const TaskMeasurement& m, const Decision<N>& guard) noexcept {
-    ControlCommand c;
-    c.verdict = guard.verdict;
-    c.health = detail::command_health(m, guard);
-    if (!c.health.ok() || must_stop(guard.verdict)) {
+    ControlCommand c = detail::guarded_command(m, guard);
+    if (!c.ok()) {
       integral_.setZero();
       have_last_ = false;
       return c;

@@ -120,6 +120,20 @@ struct [[nodiscard]] ControlCommand {
   [[nodiscard]] bool ok() const noexcept { return health.ok() && !must_stop(verdict); }
 };
 
+namespace detail {
+
+/// The command every law starts a cycle from: zero increment, the guard's verdict and the
+/// inputs' health (`command_health`); the law acts only when it is `ok()`.
+template <int N>
+ControlCommand guarded_command(const TaskMeasurement& m, const Decision<N>& guard) noexcept {
+  ControlCommand c;
+  c.verdict = guard.verdict;
+  c.health = command_health(m, guard);
+  return c;
+}
+
+}  // namespace detail
+
 /// \brief The component `a` (0-5: fx fy fz nx ny nz) of a wrench.
 /// \note Real-time: noexcept, no allocation.
 [[nodiscard]] inline double wrench_component(const Wrench& w, int a) noexcept {

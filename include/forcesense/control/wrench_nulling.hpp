@@ -122,10 +122,8 @@ class WrenchNulling {
   /// \note Real-time: noexcept, no allocation. Thesis eq. 6-12.
   template <int N>
   [[nodiscard]] ControlCommand update(const TaskMeasurement& m, const Decision<N>& guard) noexcept {
-    ControlCommand c;
-    c.verdict = guard.verdict;
-    c.health = detail::command_health(m, guard);
-    if (!c.health.ok() || must_stop(guard.verdict)) {
+    ControlCommand c = detail::guarded_command(m, guard);
+    if (!c.ok()) {
       return c;
     }
     Vector3 dtheta = Vector3::Zero();
