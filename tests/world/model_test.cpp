@@ -47,9 +47,8 @@ using forcesense::WorldModel;
 
 namespace {
 
-using forcesense::test::deg;
-
 using forcesense::test::check_contains;
+using forcesense::test::deg;
 
 // Chi-square CDF for integer k by the recurrence P(k+2, x) = P(k, x) - (x/2)^(k/2) e^(-x/2) /
 // Γ(k/2 + 1), from P(1, x) = erf(sqrt(x/2)) and P(2, x) = 1 - e^(-x/2).
