@@ -9,4 +9,6 @@
 #include <forcesense/sensors/calibration/joint_torque.hpp>
 #include <forcesense/sensors/calibration/known_load.hpp>
 #include <forcesense/sensors/calibration/six_axis.hpp>
+#include <forcesense/sensors/calibration/six_axis_matrix.hpp>
+#include <forcesense/sensors/calibration/six_axis_per_axis.hpp>
 #include <forcesense/sensors/calibration/sweep.hpp>
