@@ -12,3 +12,5 @@
 #include <forcesense/sensors/calibration/six_axis_matrix.hpp>
 #include <forcesense/sensors/calibration/six_axis_per_axis.hpp>
 #include <forcesense/sensors/calibration/sweep.hpp>
+#include <forcesense/sensors/calibration/sweep_extremum.hpp>
+#include <forcesense/sensors/calibration/sweep_full.hpp>
