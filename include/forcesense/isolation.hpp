@@ -13,6 +13,7 @@
 #include <forcesense/isolation/bias.hpp>
 #include <forcesense/isolation/collision.hpp>
 #include <forcesense/isolation/contact.hpp>
+#include <forcesense/isolation/drift.hpp>
 #include <forcesense/isolation/external.hpp>
 #include <forcesense/isolation/friction.hpp>
 #include <forcesense/isolation/friction_fit.hpp>

@@ -8,6 +8,7 @@
 #include <string>
 
 #include <forcesense/isolation/bias.hpp>
+#include <forcesense/isolation/drift.hpp>
 
 #include "support/catch.hpp"
 #include "support/chain_samples.hpp"

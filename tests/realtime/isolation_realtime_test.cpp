@@ -10,6 +10,7 @@
 
 #include <forcesense/isolation/bias.hpp>
 #include <forcesense/isolation/contact.hpp>
+#include <forcesense/isolation/drift.hpp>
 #include <forcesense/isolation/external.hpp>
 #include <forcesense/isolation/friction.hpp>
 #include <forcesense/isolation/multi_contact.hpp>
