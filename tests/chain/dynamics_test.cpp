@@ -12,6 +12,7 @@
 #include "support/catch.hpp"
 #include "support/chain_reference.hpp"
 #include "support/definiteness.hpp"
+#include "support/numbers.hpp"
 
 namespace fs = forcesense;
 namespace ft = forcesense::test;
@@ -19,6 +20,7 @@ using Catch::Matchers::WithinAbs;
 
 namespace {
 
+using forcesense::test::inf;
 template <class ChainT>
 using Vec = typename ChainT::JointVector;
 
@@ -299,7 +301,6 @@ TEST_CASE("RNEA is consistent with gravity, the Jacobian mass matrix and the pow
 TEST_CASE("dynamics functions fill NaN and return false on invalid state or non-finite input",
           "[chain][dynamics][failsafe]") {
   using Arm = fs::Chain<fs::robots::FrankaPanda>;
-  constexpr double inf = std::numeric_limits<double>::infinity();
   const auto all_nan = [](const auto& m) { return m.array().isNaN().all(); };
   fs::ChainState<Arm> s;
   Arm::JointVector tau = Arm::JointVector::Ones();

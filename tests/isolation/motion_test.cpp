@@ -38,6 +38,7 @@ using Catch::Matchers::WithinAbs;
 
 namespace {
 
+using forcesense::test::inf;
 using forcesense::test::kNaN;
 
 template <class S, class State>
@@ -258,7 +259,6 @@ void check_wrist(int mount_body, unsigned seed) {
     tool.mass = std::uniform_real_distribution<double>(0.3, 2.0)(rng);
     tool.cog_sensor = ft::random_vec3(rng, 0.08);
     tool.inertia_cog = random_inertia(rng, 0.005);
-    constexpr double inf = std::numeric_limits<double>::infinity();
     const fs::SixAxisRange unbounded{{inf, inf, inf, inf, inf, inf}};  // no saturation here
     const auto wrist =
         fs::SixAxisWrist<ChainT>::make(mount_body, ft::random_pose(rng, 0.05), unbounded, tool);

@@ -9,14 +9,16 @@
 #include <forcesense/robots/franka_panda.hpp>
 
 #include "support/catch.hpp"
+#include "support/numbers.hpp"
 
 namespace fs = forcesense;
 using Catch::Matchers::WithinAbs;
 using Panda = fs::robots::FrankaPanda;
 using Arm = fs::Chain<Panda>;
 
+using forcesense::test::deg;
+
 TEST_CASE("the Panda description holds the csv values in SI", "[robots][franka_panda]") {
-  constexpr double deg = std::numbers::pi / 180.0;
   const double a_mm[] = {0, 0, 0, 82.5, -82.5, 0, 88};
   const double alpha_deg[] = {0, -90, 90, 90, -90, 90, 90};
   const double d_mm[] = {333, 0, 316, 0, 384, 0, 0};

@@ -9,6 +9,7 @@
 
 #include "support/catch.hpp"
 #include "support/chain_reference.hpp"
+#include "support/numbers.hpp"
 
 namespace fs = forcesense;
 namespace ft = forcesense::test;
@@ -16,8 +17,9 @@ using Catch::Matchers::WithinAbs;
 using Lwa3 = fs::robots::SchunkLwa3;
 using Lwa3Arm = fs::Chain<Lwa3>;
 
+using forcesense::test::deg;
+
 TEST_CASE("the LWA3 description holds the csv values in SI", "[robots][schunk_lwa3]") {
-  constexpr double deg = std::numbers::pi / 180.0;
   const double alpha_deg[] = {0, 90, -90, 90, -90, 90, -90};
   const double d_mm[] = {0, 0, -408, 0, -316.5, 0, -192.7};
   const double limit_deg[] = {180, 112.9, 180, 112.9, 180, 112.9, 180};

@@ -15,9 +15,11 @@
 #include <forcesense/sensors/contact_skin.hpp>
 
 #include "support/catch.hpp"
+#include "support/numbers.hpp"
 
 namespace {
 
+using forcesense::test::inf;
 namespace fs = forcesense;
 using Catch::Matchers::WithinAbs;
 using Arm = fs::Chain<fs::robots::RrcK1207i>;
@@ -171,7 +173,6 @@ TEST_CASE("a NaN/Inf payload or contact point makes skin predictions NaN, not a 
   State s;
   REQUIRE(s.update(Arm::JointVector::Constant(0.3)));
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const double inf = std::numeric_limits<double>::infinity();
   CHECK(skin->internal(s, fs::Payload{nan, fs::Vector3::Zero()}).array().isNaN().all());
   CHECK(skin->internal(s, fs::Payload{1.0, fs::Vector3(inf, 0.0, 0.0)}).array().isNaN().all());
   CHECK(skin->contact_map(s, 3, fs::Vector3(nan, 0.0, 0.0)).array().isNaN().all());

@@ -15,9 +15,11 @@
 #include <forcesense/sensors/joint_torque_array.hpp>
 
 #include "support/catch.hpp"
+#include "support/numbers.hpp"
 
 namespace {
 
+using forcesense::test::inf;
 namespace fs = forcesense;
 using Catch::Matchers::WithinAbs;
 using Arm = fs::Chain<fs::robots::RrcK1207i>;
@@ -231,7 +233,6 @@ TEST_CASE("joint predictions are NaN, never a plausible zero, for a NaN/Inf payl
   State s;
   REQUIRE(s.update(JointVector::Constant(0.4)));
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const double inf = std::numeric_limits<double>::infinity();
   // A valid payload gives finite torques (so the NaN below comes from the bad input).
   CHECK(sensors.internal(s, fs::Payload{1.0, fs::Vector3(0.0, 0.0, 0.1)}).allFinite());
   CHECK(sensors.internal(s, fs::Payload{nan, fs::Vector3::Zero()}).array().isNaN().all());

@@ -17,9 +17,11 @@
 #include <forcesense/sensors/six_axis.hpp>
 
 #include "support/catch.hpp"
+#include "support/numbers.hpp"
 
 namespace {
 
+using forcesense::test::inf;
 namespace fs = forcesense;
 using Catch::Matchers::WithinAbs;
 using Arm = fs::Chain<fs::robots::RrcK1207i>;
@@ -252,7 +254,6 @@ TEST_CASE("a NaN/Inf payload or contact point makes wrist predictions NaN, for e
   REQUIRE(state.update(Arm::JointVector::Constant(0.4)));
   const Wrist wrist;
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const double inf = std::numeric_limits<double>::infinity();
   CHECK(wrist.internal(state, fs::Payload{1.0, fs::Vector3(0.0, 0.0, 0.1)}).allFinite());
   CHECK(wrist.internal(state, fs::Payload{nan, fs::Vector3::Zero()}).array().isNaN().all());
   CHECK(wrist.internal(state, fs::Payload{1.0, fs::Vector3(0.0, inf, 0.0)}).array().isNaN().all());

@@ -19,6 +19,7 @@
 #include "support/checks.hpp"
 #include "support/compiled_fits.hpp"
 #include "support/definiteness.hpp"
+#include "support/numbers.hpp"
 
 using Catch::Matchers::WithinAbs;
 using Catch::Matchers::WithinRel;
@@ -30,6 +31,7 @@ using forcesense::Vector3;
 
 namespace {
 
+using forcesense::test::inf;
 // Checks that an error message names what it should (works with Catch2 v2 and v3).
 using forcesense::test::check_contains;
 
@@ -159,7 +161,6 @@ TEST_CASE("the three-point frame refuses collinear, coincident and non-finite po
   }
   SECTION("NaN and Inf") {
     const double nan = std::numeric_limits<double>::quiet_NaN();
-    const double inf = std::numeric_limits<double>::infinity();
     CHECK(forcesense::frame_from_three_points({nan, 0, 0}, {1, 0, 0}, {0, 1, 0}).code() ==
           Errc::not_finite);
     CHECK(forcesense::frame_from_three_points({0, 0, 0}, {1, inf, 0}, {0, 1, 0}).code() ==
