@@ -1,6 +1,7 @@
-// Tare, bias blending, staleness and the drift monitor: closed forms (the error of an unknown
-// tool's weight after a turn is 2 m g sin(tilt / 2)), synthetic ground truth with noise, and the
-// refusals (contact seen, unsteady window, too few samples, never implicit).
+// Tare, bias blending, staleness (isolation/bias.hpp) and the drift monitor (drift.hpp): closed
+// forms (the error of an unknown tool's weight after a turn is 2 m g sin(tilt / 2)), synthetic
+// ground truth with noise, and the refusals (contact seen, unsteady window, too few samples, never
+// implicit).
 #include <cmath>
 #include <limits>
 #include <numbers>

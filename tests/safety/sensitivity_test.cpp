@@ -1,8 +1,8 @@
-// Detectability (safety/sensitivity.hpp): the exact worst case against a brute-force search over a
-// dense direction grid (with local refinement) on random configurations of every robot in
-// include/forcesense/robots, a hand-computed two-component case, rank-deficient maps, NaN inputs,
-// the thesis' end-effector check on the RRC K1207i, the detectability map and the ISO/TS 15066
-// table.
+// Detectability (safety/sensitivity.hpp, force_limits.hpp): the exact worst case against a
+// brute-force search over a dense direction grid (with local refinement) on random configurations
+// of every robot in include/forcesense/robots, a hand-computed two-component case, rank-deficient
+// maps, NaN inputs, the thesis' end-effector check on the RRC K1207i, the detectability map and the
+// ISO/TS 15066 table.
 #include <cmath>
 #include <limits>
 #include <numbers>
