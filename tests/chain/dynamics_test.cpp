@@ -12,6 +12,7 @@
 #include "support/catch.hpp"
 #include "support/chain_reference.hpp"
 #include "support/definiteness.hpp"
+#include "support/dynamics_reference.hpp"
 #include "support/numbers.hpp"
 
 namespace fs = forcesense;
@@ -21,16 +22,12 @@ using Catch::Matchers::WithinAbs;
 namespace {
 
 using forcesense::test::inf;
+
 template <class ChainT>
 using Vec = typename ChainT::JointVector;
 
 template <class ChainT>
 using Mat = Eigen::Matrix<double, ChainT::dof, ChainT::dof>;
-
-fs::Payload random_payload(std::mt19937& rng) {
-  const double m = std::uniform_real_distribution<double>(0.2, 3.0)(rng);
-  return fs::Payload{m, ft::random_vec3(rng, 0.15)};
-}
 
 // Potential energy V = -sum m_j g . c_j (links and payload), from the reference kinematics.
 template <class ChainT>
@@ -89,18 +86,6 @@ double kinetic_energy(const fs::ChainState<ChainT>& s,
 }
 
 template <class ChainT>
-Mat<ChainT> mass_matrix_from_rnea(const fs::ChainState<ChainT>& s, const fs::Payload& payload) {
-  Mat<ChainT> M;
-  Vec<ChainT> tau;
-  for (int k = 0; k < ChainT::dof; ++k) {
-    REQUIRE(fs::inverse_dynamics(s, Vec<ChainT>::Zero(), Vec<ChainT>::Unit(k), fs::Vector3::Zero(),
-                                 payload, tau));
-    M.col(k) = tau;
-  }
-  return M;
-}
-
-template <class ChainT>
 void check_gravity_against_potential(std::mt19937& rng) {
   ChainT chain;
   chain.T_flange_tool = ft::random_pose(rng, 0.2);
@@ -108,7 +93,7 @@ void check_gravity_against_potential(std::mt19937& rng) {
   for (int trial = 0; trial < 20; ++trial) {
     const auto q = ft::random_q<ChainT>(rng);
     const fs::Vector3 g = trial == 0 ? ChainT::gravity_base() : ft::random_vec3(rng, 10.0);
-    const fs::Payload payload = trial % 3 == 0 ? fs::Payload{} : random_payload(rng);
+    const fs::Payload payload = trial % 3 == 0 ? fs::Payload{} : ft::random_dynamics_payload(rng);
     REQUIRE(s.update(q));
     Vec<ChainT> tau;
     REQUIRE(fs::gravity_torques(s, g, payload, tau));
@@ -174,7 +159,7 @@ void check_rnea(std::mt19937& rng, bool expect_positive_definite) {
     const auto qd = ft::random_vector<ChainT>(rng, 1.5);
     const auto qdd = ft::random_vector<ChainT>(rng, 3.0);
     const fs::Vector3 g = ft::random_vec3(rng, 10.0);
-    const fs::Payload payload = trial % 2 == 0 ? fs::Payload{} : random_payload(rng);
+    const fs::Payload payload = trial % 2 == 0 ? fs::Payload{} : ft::random_dynamics_payload(rng);
     REQUIRE(s.update(q));
     INFO(ChainT::RobotType::name << " trial " << trial);
 
@@ -187,7 +172,7 @@ void check_rnea(std::mt19937& rng, bool expect_positive_definite) {
     CHECK((tau_static - tau_gravity).cwiseAbs().maxCoeff() < 1e-10);
 
     // M from RNEA columns equals M from link Jacobians, and is symmetric (semi)definite.
-    const Mat<ChainT> M = mass_matrix_from_rnea(s, payload);
+    const Mat<ChainT> M = ft::mass_matrix_from_rnea(s, payload);
     const Mat<ChainT> M_ref = mass_matrix_from_jacobians(s, payload);
     CHECK((M - M_ref).cwiseAbs().maxCoeff() < 1e-10);
     CHECK((M - M.transpose()).cwiseAbs().maxCoeff() < 1e-10);

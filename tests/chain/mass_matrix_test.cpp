@@ -20,6 +20,7 @@
 #include "support/catch.hpp"
 #include "support/chain_reference.hpp"
 #include "support/definiteness.hpp"
+#include "support/dynamics_reference.hpp"
 #if FORCESENSE_HAVE_KDL
 #include "support/kdl_reference.hpp"
 #endif
@@ -35,23 +36,6 @@ using Vec = typename ChainT::JointVector;
 
 template <class ChainT>
 using Mat = fs::MassMatrix<ChainT>;
-
-fs::Payload random_tool_load(std::mt19937& rng) {
-  const double m = std::uniform_real_distribution<double>(0.2, 3.0)(rng);
-  return fs::Payload{m, ft::random_vec3(rng, 0.15)};
-}
-
-template <class ChainT>
-Mat<ChainT> rnea_mass_matrix(const fs::ChainState<ChainT>& s, const fs::Payload& payload) {
-  Mat<ChainT> M;
-  Vec<ChainT> tau;
-  for (int k = 0; k < ChainT::dof; ++k) {
-    REQUIRE(fs::inverse_dynamics(s, Vec<ChainT>::Zero(), Vec<ChainT>::Unit(k), fs::Vector3::Zero(),
-                                 payload, tau));
-    M.col(k) = tau;
-  }
-  return M;
-}
 
 template <class ChainT>
 Mat<ChainT> mass_matrix_of(const fs::ChainState<ChainT>& s, const fs::Payload& payload) {
@@ -123,9 +107,9 @@ void check_against_rnea(std::mt19937& rng) {
   bool all_positive = true;
   for (int trial = 0; trial < 200; ++trial) {
     REQUIRE(s.update(ft::random_q<ChainT>(rng)));
-    const fs::Payload payload = trial % 4 == 0 ? fs::Payload{} : random_tool_load(rng);
+    const fs::Payload payload = trial % 4 == 0 ? fs::Payload{} : ft::random_dynamics_payload(rng);
     const Mat<ChainT> M = mass_matrix_of(s, payload);
-    const Mat<ChainT> M_ref = rnea_mass_matrix(s, payload);
+    const Mat<ChainT> M_ref = ft::mass_matrix_from_rnea(s, payload);
     worst = std::max(worst, (M - M_ref).norm() / std::max(M_ref.norm(), 1e-12));
     worst_asymmetry = std::max(worst_asymmetry, (M - M.transpose()).cwiseAbs().maxCoeff());
     // Point-mass links on their own joint axis, massless links (the LWA3 and BH8 descriptions
@@ -151,7 +135,7 @@ void check_kinetic_energy(std::mt19937& rng) {
   for (int trial = 0; trial < 50; ++trial) {
     const Vec<ChainT> q = ft::random_q<ChainT>(rng);
     const Vec<ChainT> qd = ft::random_vector<ChainT>(rng, 2.0);
-    const fs::Payload payload = trial % 3 == 0 ? fs::Payload{} : random_tool_load(rng);
+    const fs::Payload payload = trial % 3 == 0 ? fs::Payload{} : ft::random_dynamics_payload(rng);
     REQUIRE(s.update(q));
     const double T = 0.5 * qd.dot(mass_matrix_of(s, payload) * qd);
     const double T_ref = link_kinetic_energy<ChainT>(q, qd, chain.T_flange_tool, payload);
@@ -174,7 +158,7 @@ void check_coriolis_transpose(std::mt19937& rng) {
   for (int trial = 0; trial < 100; ++trial) {
     const Vec<ChainT> q = ft::random_q<ChainT>(rng);
     const Vec<ChainT> qd = ft::random_vector<ChainT>(rng, 2.0);
-    const fs::Payload payload = trial % 3 == 0 ? fs::Payload{} : random_tool_load(rng);
+    const fs::Payload payload = trial % 3 == 0 ? fs::Payload{} : ft::random_dynamics_payload(rng);
     REQUIRE(s.update(q));
     REQUIRE(sp.update(Vec<ChainT>(q + e * qd)));
     REQUIRE(sm.update(Vec<ChainT>(q - e * qd)));
@@ -298,7 +282,7 @@ TEMPLATE_TEST_CASE("the mass matrix agrees with KDL's ChainDynParam::JntToMass",
   using Arm = fs::Chain<TestType>;
   std::mt19937 rng(Catch::rngSeed() + 3U);
   const Arm chain = random_chain<Arm>(rng);
-  const fs::Payload payload = random_tool_load(rng);
+  const fs::Payload payload = ft::random_dynamics_payload(rng);
   ft::KdlReference<Arm> ref(chain, Arm::gravity_base(), payload);
   KDL::ChainDynParam dyn(ref.model().chain, ft::to_kdl(Arm::gravity_base()));
   fs::ChainState<Arm> s(chain);
