@@ -428,6 +428,37 @@ TEST_CASE("a packet the simulator drops ends in a reported fault, never a stale 
   CHECK(client.totals().lost == 1);
 }
 
+TEST_CASE("arrival stamps mapped in later cycles never step back by the caller's delay",
+          "[hardware][netft][client]") {
+  // The caller's clock runs 100 s ahead of the realtime clock. Each cycle reads `now`, then,
+  // `delay` later, the realtime clock; one datagram arrived 1 ms before `now`.
+  const double true_offset = 100.0;
+  hw::ArrivalClock clock;
+  double naive_last = -1e300;
+  double mapped_last = -1e300;
+  bool naive_went_back = false;
+  const std::array<double, 6> delay{0.0, 0.004, 0.0001, 0.010, 0.0, 0.002};
+  for (std::size_t k = 0; k < delay.size(); ++k) {
+    const double now = true_offset + 1.0 + 0.002 * static_cast<double>(k);
+    const double realtime = now - true_offset + delay[k];
+    const double arrival = now - true_offset - 0.001;
+    const double offset = clock.update(now, realtime);
+    // Every measurement falls short by its delay; the largest (delay 0) is the true offset.
+    CHECK_THAT(offset, WithinAbs(true_offset, 1e-9));
+    const double mapped = arrival + offset;
+    CHECK(mapped >= mapped_last);
+    CHECK_THAT(mapped, WithinAbs(now - 0.001, 1e-9));
+    mapped_last = mapped;
+    const double naive = arrival + (now - realtime);  // the per-cycle measurement alone
+    naive_went_back = naive_went_back || naive < naive_last;
+    naive_last = naive;
+  }
+  CHECK(naive_went_back);  // what made a loaded machine report "time went backwards"
+  // A realtime clock stepped 2 s forward (NTP) shrinks the offset: taken at once.
+  CHECK_THAT(clock.update(true_offset + 2.0, 4.0), WithinAbs(true_offset - 2.0, 1e-9));
+  CHECK_THAT(clock.update(true_offset + 2.1, 4.1 + 0.003), WithinAbs(true_offset - 2.0, 1e-9));
+}
+
 TEST_CASE("a silent simulator ends in a stale fault after the time-out",
           "[hardware][netft][client][simulator]") {
   netft::NetFtSimulatorOptions o;

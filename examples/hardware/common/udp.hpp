@@ -26,6 +26,35 @@ double monotonic_seconds() noexcept;
 /// \note Real-time: noexcept, no allocation.
 double realtime_seconds() noexcept;
 
+/// \brief Maps CLOCK_REALTIME arrival stamps onto a caller's clock (`now`, e.g. monotonic).
+///
+/// Each `update` measures the offset as `now - realtime`. Because the caller read `now` before
+/// this call, the measurement falls short of the true offset by whatever ran in between (under
+/// load, milliseconds), so the largest measurement so far is kept: stamps mapped in successive
+/// cycles then never step back by the caller's scheduling delay. A measurement `step` [s] or more
+/// below the kept offset is a step of the realtime clock (NTP, settimeofday) and is taken at once.
+/// \note Real-time: noexcept, no allocation.
+class ArrivalClock {
+ public:
+  /// \brief Updates the offset from one measurement.
+  /// \param[in] now      the caller's time [s]
+  /// \param[in] realtime CLOCK_REALTIME read after `now` [s]
+  /// \param[in] step     a drop that counts as a clock step [s]
+  /// \return the offset to add to realtime stamps [s]
+  double update(double now, double realtime, double step = 0.5) noexcept {
+    const double m = now - realtime;
+    if (!started_ || m > offset_ || m <= offset_ - step) {
+      offset_ = m;
+      started_ = true;
+    }
+    return offset_;
+  }
+
+ private:
+  double offset_ = 0.0;
+  bool started_ = false;
+};
+
 /// \brief An IPv4 or IPv6 address and port, parsed from a numeric literal only (no DNS).
 ///
 /// Invariant: holds a valid `sockaddr_in` or `sockaddr_in6` (`size() > 0`), or is empty.

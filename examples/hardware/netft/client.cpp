@@ -71,7 +71,7 @@ NetFtCycle NetFtClient::poll(double now) noexcept {
   NetFtCycle c;
   // Kernel arrival stamps (CLOCK_REALTIME) mapped onto the caller's clock, so that gaps are
   // judged between arrivals: a late control cycle does not make a streaming sensor look silent.
-  const double to_caller = now - realtime_seconds();
+  const double to_caller = arrival_clock_.update(now, realtime_seconds());
   HealthFlags flags;
   Vector6 sum = Vector6::Zero();
   Vector6 newest = Vector6::Zero();

@@ -146,6 +146,7 @@ class NetFtClient {
   NetFtClientOptions options_;
   UdpSocket socket_;
   StaleGuard guard_;
+  ArrivalClock arrival_clock_;
   SensorSample<Vector6> last_{};
   NetFtTotals totals_{};
   std::array<std::uint8_t, 64> buffer_{};  // > record_size, so oversized datagrams are seen
