@@ -2,6 +2,7 @@
 #include "demo.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -35,8 +36,18 @@ TrialResult run_trial(const TrialOptions& options) {
   // Null-space centring keeps the 7-DOF arm's redundancy away from its joint limits on the arc.
   rig_config.centring_gain = options.centring_gain;
   const sim::CabinetParams door = sim::random_cabinet(rng);
-  const sim::Placement placement =
-      sim::dexterous_latch(rig_config, door, fs::units::from_deg(90.0));
+  // Planning, before the task runs: the path the task takes (the pull ends near 25 deg on these
+  // doors, where the hinge fit's sd passes hinge_sd_limit; step 5 then turns the palm by a
+  // fraction of the door's turn), and for each palm turn the placement; the plan keeps the turn
+  // whose followed placement is deepest inside the arm's reach.
+  const fs::DoorConfig task_defaults;
+  sim::DoorPath path;
+  path.open_angle = task_defaults.open_angle;
+  path.ajar_angle = fs::units::from_deg(25.0);
+  constexpr std::array<double, 3> turns{0.5, 0.75, 1.0};
+  const sim::DoorPlan plan = sim::plan_door(rig_config, door, path, turns);
+  const sim::Placement& placement = plan.placement;
+  r.palm_turn = plan.palm_turn;
   // The operator parks the base for the door (with its error); when the arm cannot reach the
   // start pose the camera gives, before any contact, the base is parked again.
   fs::Expected<sim::DoorRig> rig_made =
@@ -73,6 +84,7 @@ TrialResult run_trial(const TrialOptions& options) {
   // The arc's scatter is not only sensor noise: the hook's compliance and the force loop bend
   // it by a fraction of a millimetre, so the fit takes 0.5 mm instead of estimating it.
   config.point_sd = 0.5e-3;
+  config.open_turn = plan.palm_turn;
   config.direction_sd = fs::units::from_deg(1.0);
   fs::DoorVision vision;
   vision.latch = r.vision.latch;
@@ -104,6 +116,8 @@ TrialResult run_trial(const TrialOptions& options) {
   bool hooked_seen = false;
   int prev_step = 0;
   bool pull_captured = false;
+  fs::Vector3 palm_open = fs::Vector3::UnitX();  // palm normal at step 5's start (true)
+  double door_open = 0.0;                        // door angle there (true) [rad]
   sim::WrenchLink link(options.faults, options.pushes, rig.wrist().range());
   for (; t < options.max_time; t += dt) {
     rig.follow(command);
@@ -117,6 +131,7 @@ TrialResult run_trial(const TrialOptions& options) {
     const auto out = task.step(iso, state, t);
     status = out.status;
     command = out.T_world_ee;
+    rig.curl_pair(out.curl_pair);
     const int k = static_cast<int>(status.step);
     const double true_force = rig.contact().force.norm();
     r.max_true_force = std::max(r.max_true_force, true_force);
@@ -138,6 +153,17 @@ TrialResult run_trial(const TrialOptions& options) {
       const auto arc = task.arc();
       const auto hyper = fs::fit_circle(arc, fs::CircleMethod::hyper);
       r.hyper_error_pull = hyper ? centre_error(hyper->centre, r.true_hinge) : inf;
+      palm_open = rig.T_world_ee().linear().col(2);
+      door_open = cabinet.angle();
+    }
+    if (k == static_cast<int>(fs::DoorStep::open)) {
+      if (rig.pair_inner() == rig_config.curled_inner) {  // curled: the palm may lag the door
+        const auto& tip_force = rig.tip_forces();
+        r.open_pair_force = std::max({r.open_pair_force, tip_force[0].norm(), tip_force[1].norm()});
+      }
+      const fs::Vector3 z = rig.T_world_ee().linear().col(2);
+      r.open_palm_turn = std::abs(std::atan2(palm_open.cross(z).z(), palm_open.dot(z)));
+      r.open_door_turn = cabinet.angle() - door_open;
     }
     prev_step = k;
     if (options.log) {

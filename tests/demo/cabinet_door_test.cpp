@@ -33,12 +33,12 @@ using Catch::Matchers::WithinAbs;
 // own, so four test cases ran the trials four times (116 s each in a GCC Debug build).
 TEST_CASE("the door demo over randomised cabinets: success, force stops, hinge fits, open doors",
           "[demo][cabinet]") {
-  // The task's goal is 95 %; the simulated arm reaches about 90 % (200 trials from seed 1: 89 %;
-  // the rest stop safely: the arm not following the arc past 84 deg, the start pose out of reach
-  // after three parkings). The bound pins that figure: with the placement blind to the start
-  // pose, the null-space step slowing the task, the lift dropped on an early hinge fit, the
-  // handle pushing the finger off the face and the command jumping on a refit it was 64 % (and
-  // that was counting doors at 85 deg as open).
+  // The task's goal is 95 %; 200 trials from seed 1 open 97.5 % (the rest stop safely, most with
+  // the arm not following the arc past 84 deg). The bound pins that figure: with the palm facing
+  // the door all through step 5 it was 89 %; with the placement blind to the start pose, the
+  // null-space step slowing the task, the lift dropped on an early hinge fit, the handle pushing
+  // the finger off the face and the command jumping on a refit it was 64 % (and that was counting
+  // doors at 85 deg as open).
   SECTION("the door opens to 90 deg in most randomised cabinets") {
     const auto& mc = result();
     REQUIRE(mc.trials == trials);
@@ -47,8 +47,8 @@ TEST_CASE("the door demo over randomised cabinets: success, force stops, hinge f
       failures += "seed " + std::to_string(f.seed) + ", step " + f.step + ": " + f.reason + "\n";
     }
     INFO(failures);
-    // Two binomial standard deviations below the 200-trial rate: 8 trials need 6, 20 need 15.
-    const double p = 0.89;
+    // Two binomial standard deviations below the 200-trial rate: 8 trials need 7, 20 need 19.
+    const double p = 0.975;
     const double n = static_cast<double>(trials);
     CHECK(static_cast<double>(mc.successes) >= n * p - 2.0 * std::sqrt(n * p * (1.0 - p)));
   }
@@ -75,6 +75,24 @@ TEST_CASE("the door demo over randomised cabinets: success, force stops, hinge f
     CHECK(mc.hinge_p95 < 0.01);
     CHECK(mc.hinge_median <= mc.hyper_median);
     CHECK(mc.side_correct_rate >= 0.85);  // a trial stopped before step 4 counts as wrong
+  }
+  SECTION("step 5 turns the palm by the plan's fraction of the door's turn, fingers 1, 2 clear") {
+    const auto& mc = result();
+    int turned_less = 0;
+    for (const auto& r : mc.results) {
+      if (r.success) {
+        INFO("seed " << r.seed << ", palm turn " << r.palm_turn);
+        CHECK_THAT(r.open_palm_turn,
+                   WithinAbs(r.palm_turn * r.open_door_turn, forcesense::units::from_deg(3.0)));
+        CHECK(r.open_door_turn > forcesense::units::from_deg(45.0));
+        // Once curled (the task holds still until then), fingers 1 and 2 never touch the door.
+        if (r.palm_turn < 1.0) {
+          CHECK(r.open_pair_force == 0.0);
+          ++turned_less;
+        }
+      }
+    }
+    CHECK(turned_less > 0);
   }
   SECTION("a door the task reports open is open to 90 deg") {
     // The task measured the angle from the face direction, and the grasp point sits in front of

@@ -58,6 +58,7 @@ TEST_CASE("the door-opening task allocates nothing per cycle", "[realtime][tasks
     allocations += counter.count();
     Eigen::internal::set_is_malloc_allowed(true);
     command = out.T_world_ee;
+    rig->curl_pair(out.curl_pair);
     sink += out.status.force;
     if (static_cast<int>(out.status.step) != last_step) {
       last_step = static_cast<int>(out.status.step);

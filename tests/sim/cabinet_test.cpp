@@ -3,9 +3,11 @@
 // sensor model and the vision error bound.
 #include "forcesense_sim/cabinet.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 
 #include <forcesense/core/units.hpp>
 #include <forcesense/isolation/external.hpp>
@@ -168,8 +170,8 @@ TEST_CASE("the vision estimate's error stays within its bounds", "[sim][rig]") {
 
 TEST_CASE("the BH8 fingertips spread 120 degrees apart about the palm normal, ahead of the palm",
           "[sim][rig]") {
-  const auto tips =
-      sim::bh8_fingertips(fs::units::from_deg(60.0), fs::units::from_deg(40.0), tip_r);
+  const auto tips = sim::bh8_fingertips(fs::units::from_deg(60.0), fs::units::from_deg(40.0), tip_r,
+                                        fs::units::from_deg(40.0));
   for (std::size_t i = 0; i < 3; ++i) {
     for (std::size_t j = i + 1; j < 3; ++j) {
       const Eigen::Vector2d a(tips[i].x(), tips[i].y());
@@ -180,6 +182,55 @@ TEST_CASE("the BH8 fingertips spread 120 degrees apart about the palm normal, ah
     CHECK(tips[i].z() > 0.1);
     CHECK_THAT(tips[i].z(), WithinAbs(tips[0].z(), 1e-9));
   }
+}
+
+TEST_CASE("curled fingers 1 and 2 stay off a face the palm is turned to by up to 45 degrees",
+          "[sim][rig]") {
+  const sim::DoorRigConfig config;
+  // Distance of fingertip i's sphere from the plane touching fingertip 3's sphere, the plane's
+  // normal turned by `turn` about the palm's x axis (the vertical in the door task) [m].
+  const auto clearance = [&](const std::array<fs::Vector3, 3>& tips, std::size_t i, double turn) {
+    const fs::Vector3 n(0.0, std::sin(turn), std::cos(turn));
+    return (tips[2] - tips[i]).dot(n);
+  };
+  const auto open = sim::DoorRig::fingertips_for(config);
+  const auto curled = sim::DoorRig::fingertips_for(config, config.curled_inner);
+  CHECK(curled[2] == open[2]);  // the fixed finger stays
+  for (double deg = -45.0; deg <= 45.0; deg += 5.0) {
+    INFO(deg << " deg");
+    for (const std::size_t i : {std::size_t{0}, std::size_t{1}}) {
+      CHECK(clearance(curled, i, fs::units::from_deg(deg)) > 0.04);
+    }
+  }
+  // Open, one of them meets the face once the palm is turned by 20 degrees either way.
+  CHECK(std::min(clearance(open, 0, fs::units::from_deg(20.0)),
+                 clearance(open, 1, fs::units::from_deg(20.0))) < 0.0);
+  CHECK(std::min(clearance(open, 0, fs::units::from_deg(-20.0)),
+                 clearance(open, 1, fs::units::from_deg(-20.0))) < 0.0);
+
+  // The rig moves them at the finger rate, then holds them there.
+  fs::Isometry3 start = fs::Isometry3::Identity();
+  start.linear() = sim::palm_facing(fs::Vector3::UnitX());
+  start.translation() = fs::Vector3(0.75, 0.43, 0.65);
+  auto rig = sim::DoorRig::make(config, start, 11);
+  REQUIRE(rig.has_value());
+  rig->curl_pair(true);
+  rig->follow(start);
+  CHECK_THAT(rig->pair_inner(),
+             WithinAbs(config.inner + config.finger_rate * config.cycle_period, 1e-12));
+  for (int k = 0; k < 1000; ++k) {
+    rig->follow(start);
+  }
+  CHECK(rig->pair_inner() == config.curled_inner);
+  for (std::size_t i = 0; i < 3; ++i) {
+    CHECK((rig->tips_ee()[i] - curled[i]).norm() < 1e-12);
+  }
+  rig->curl_pair(false);
+  for (int k = 0; k < 1000; ++k) {
+    rig->follow(start);
+  }
+  CHECK(rig->pair_inner() == config.inner);
+  CHECK((rig->tips_ee()[0] - open[0]).norm() < 1e-12);
 }
 
 TEST_CASE("the rig's mounting puts gravity along -z and the arm follows a commanded pose",
@@ -221,7 +272,7 @@ TEST_CASE("the placement search puts doors the fixed placement cannot open where
           "[sim][rig][placement]") {
   sim::DoorRigConfig config;
   config.centring_gain = 0.02;  // as the demo's rig
-  const double open = fs::units::from_deg(90.0);
+  const sim::DoorPath path;     // to 90 deg, the palm facing the door
   int followed = 0;
   for (const double radius : {0.3, 0.6}) {
     for (const bool left : {true, false}) {
@@ -232,18 +283,50 @@ TEST_CASE("the placement search puts doors the fixed placement cannot open where
       // The former fixed placement (latch 1 m ahead, 0.43 m left): the wide door leaves the reach.
       if (radius == 0.6) {
         c.latch = fs::Vector3(1.0, 0.43, 0.68);
-        CHECK_FALSE(sim::follows_door_path(config, c, open, 0.1));
+        CHECK_FALSE(sim::follows_door_path(config, c, path));
       }
       c.latch.z() = 0.68;
-      const sim::Placement p = sim::dexterous_latch(config, c, open);
+      const sim::Placement p = sim::dexterous_latch(config, c, path);
       CHECK(p.margin > 0.0);
       CHECK(p.clearance >= 0.05);
       CHECK_THAT(p.latch.z(), WithinAbs(0.68, 1e-12));
       c.latch = p.latch;
-      followed += sim::follows_door_path(config, c, open, 0.1) ? 1 : 0;
+      const bool ok = sim::follows_door_path(config, c, path);
+      CHECK(ok == p.followed);
+      followed += ok ? 1 : 0;
     }
   }
   // Three of the four: the wide left-hinged door at this height finds no candidate the rig
   // follows within the 30 tried (the search then returns the shell's best), as some demo trials.
   CHECK(followed >= 3);
+}
+
+TEST_CASE("a palm that turns less than the door lets the arm follow doors it could not",
+          "[sim][rig][placement]") {
+  sim::DoorRigConfig config;
+  config.centring_gain = 0.02;  // as the demo's rig
+  sim::DoorPath path;
+  path.ajar_angle = fs::units::from_deg(25.0);  // as the demo
+  const std::array<double, 3> turns{0.5, 0.75, 1.0};
+  int facing = 0;
+  int planned = 0;
+  // The doors of demo trials (the first draw of each seed's stream) that ended in "no
+  // followable placement" while the palm kept facing the door (0.32-0.37 m).
+  const std::array<std::uint64_t, 5> seeds{23, 40, 55, 80, 101};
+  for (const std::uint64_t seed : seeds) {
+    sim::Random rng(seed);
+    sim::CabinetParams c = sim::random_cabinet(rng);
+    facing += sim::dexterous_latch(config, c, path).followed ? 1 : 0;  // palm_turn 1
+    const sim::DoorPlan plan = sim::plan_door(config, c, path, turns);
+    sim::DoorPath chosen = path;
+    chosen.palm_turn = plan.palm_turn;
+    c.latch = plan.placement.latch;
+    INFO("seed " << seed << ": radius " << c.radius << ", palm turn " << plan.palm_turn);
+    // An independent run of the rig along the chosen path agrees with the plan.
+    CHECK(sim::follows_door_path(config, c, chosen) == plan.placement.followed);
+    CHECK((plan.placement.followed || plan.palm_turn == turns[0]));
+    planned += plan.placement.followed && plan.palm_turn < 1.0 ? 1 : 0;
+  }
+  CHECK(facing == 0);
+  CHECK(planned == static_cast<int>(seeds.size()));
 }

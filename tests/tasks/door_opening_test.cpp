@@ -99,6 +99,19 @@ TEST_CASE("door opening refuses bad settings with a message naming them", "[task
   t = Task::make(fx.rig.wrist(), c, fx.vision);
   REQUIRE_FALSE(t.has_value());
   CHECK(t.error().message.find("max_pull_angle") != std::string::npos);
+  for (const double turn : {-0.1, 1.5, std::numeric_limits<double>::quiet_NaN()}) {
+    c = fx.config;
+    c.open_turn = turn;
+    t = Task::make(fx.rig.wrist(), c, fx.vision);
+    REQUIRE_FALSE(t.has_value());
+    CHECK(t.error().message.find("open_turn") != std::string::npos);
+  }
+  c = fx.config;
+  c.curl_time = std::numeric_limits<double>::infinity();
+  CHECK_FALSE(Task::make(fx.rig.wrist(), c, fx.vision).has_value());
+  c.curl_time = 0.0;  // a hand that needs no time
+  c.open_turn = 0.0;  // the palm keeps its direction
+  CHECK(Task::make(fx.rig.wrist(), c, fx.vision).has_value());
   auto v = fx.vision;
   v.into_face = fs::Vector3::UnitZ();  // not horizontal
   CHECK_FALSE(Task::make(fx.rig.wrist(), fx.config, v).has_value());

@@ -17,12 +17,18 @@
 ///   1. updates the `ChainState` from the measured joints and isolates the wrench (bias from the
 ///      tare the task asks for at the start of step 2, `DoorStatus::tare_request`);
 ///   2. calls `step()`, which checks the wrench against the step's limits (`ThresholdMonitor`),
-///      returns the next end-effector pose and the status with what has been found;
+///      returns the next end-effector pose, the hand request (`DoorOutput::curl_pair`) and the
+///      status with what has been found;
 ///   3. outside the real-time part (it allocates), calls `refit()` when `fit_due()`: the
 ///      circle-through-the-first-contact fit with the face-direction prior
 ///      (`world/fit/circle_prior.hpp`), whose result the following cycles use.
 /// A stop (force limit, sensor fault, the arm not following, a step's time or travel exhausted)
 /// is final: the command holds the measured pose and the status names the reason.
+///
+/// Step 5 keeps the fixed finger on the handle to 90° (the thesis reaches behind the door
+/// instead). With `DoorConfig::open_turn` < 1 the palm turns less than the door, so the wrist
+/// sweeps less of the arm's reach; fingers 1 and 2 are curled first so that they stay off the
+/// face.
 ///
 /// \code
 ///   auto task = forcesense::DoorOpening<Arm>::make(wrist, config, vision);   // setup
@@ -30,6 +36,7 @@
 ///   const auto out = task->step(isolated, state, stamp);
 ///   if (out.status.stopped) { hold(); }           // out.status.reason says why
 ///   command(out.T_world_ee);                        // the arm follows through the IK
+///   hand.curl_pair(out.curl_pair);                  // fingers 1 and 2 (step 5, open_turn < 1)
 ///   if (task->fit_due()) { (void)task->refit(); }   // outside the real-time part
 /// \endcode
 #pragma once
@@ -67,7 +74,7 @@ enum class DoorStep : std::uint8_t {
   touch = 1,       ///< 2: tare, approach the face, align to it by nulling the vertical torque
   lift_latch = 2,  ///< 3: slide up keeping the normal force, find the latch, keep lifting it
   pull_ajar = 3,   ///< 4: pull away from the face following the arc; fit the hinge
-  open = 4,        ///< 5: follow the fitted arc about the hinge to the opening angle
+  open = 4,  ///< 5: follow the fitted arc about the hinge to the opening angle (see `open_turn`)
 };
 
 /// \brief Number of steps.
@@ -120,7 +127,8 @@ struct LiftRelease {
 /// \brief Settings of the procedure. Numbers from thesis/cabinet_demo.md where it gives them.
 ///
 /// Invariant (checked by `make`): every limit, gain, speed and time is finite and > 0, the
-/// fingertip geometry is finite, `min_pull_angle < max_pull_angle < open_angle <= pi`.
+/// fingertip geometry is finite, `min_pull_angle < max_pull_angle < open_angle <= pi`,
+/// `0 <= open_turn <= 1` and `curl_time >= 0` (finite).
 struct DoorConfig {
   double cycle_period = 0.002;  ///< control period [s]
   /// Force-norm limit per step (thesis: 4 lbf in steps 2-5; the same for step 1) [N]
@@ -171,6 +179,12 @@ struct DoorConfig {
   /// Then open anyway, once `min_pull_distance` is pulled too [rad]
   double max_pull_angle = units::from_deg(30.0);
   double open_angle = units::from_deg(90.0);  ///< opening angle that ends step 5 [rad]
+  /// Fraction of the door's turn in step 5 that the palm turns with, in [0, 1]. Below 1 the
+  /// task first asks the hand to curl fingers 1 and 2 out of the way (`DoorOutput::curl_pair`)
+  /// and holds `curl_time` for it: the fixed finger keeps the handle while the palm lags the
+  /// door, so the wrist sweeps less of the arm's reach. 1: the palm keeps facing the door.
+  double open_turn = 1.0;
+  double curl_time = 1.0;  ///< time step 5 holds still while fingers 1 and 2 curl [s]
 };
 
 /// \brief What the procedure has found so far (world frame, SI).
@@ -207,10 +221,13 @@ struct DoorStatus {
   DoorFindings findings;                            ///< what has been found
 };
 
-/// \brief One cycle's output: the next end-effector pose and the status.
+/// \brief One cycle's output: the next end-effector pose, the hand request and the status.
 struct DoorOutput {
   Isometry3 T_world_ee = Isometry3::Identity();  ///< commanded tool pose in the world [m]
-  DoorStatus status;                             ///< step, stop, findings
+  /// Curl fingers 1 and 2 (the spreading pair) fully, away from the door; the fixed finger stays.
+  /// Set from step 5's start when `DoorConfig::open_turn` < 1, and kept after a stop.
+  bool curl_pair = false;
+  DoorStatus status;  ///< step, stop, findings
 };
 
 /// \brief The cabinet procedure (see the file comment).
@@ -258,6 +275,10 @@ class DoorOpening {
     }
     if (!(c.point_sd >= 0.0) || !std::isfinite(c.point_sd) || c.fit_every < 1) {
       return bad("point_sd must be finite and >= 0, fit_every >= 1");
+    }
+    if (!(c.open_turn >= 0.0 && c.open_turn <= 1.0) || !(c.curl_time >= 0.0) ||
+        !std::isfinite(c.curl_time)) {
+      return bad("need 0 <= open_turn <= 1 and a finite curl_time >= 0 [s]");
     }
     if (!(c.min_pull_angle < c.max_pull_angle && c.max_pull_angle < c.open_angle &&
           c.open_angle <= std::numbers::pi)) {
@@ -315,6 +336,7 @@ class DoorOpening {
     }
     if (status_.stopped || status_.done) {
       out.T_world_ee = T_cmd_;
+      out.curl_pair = curl_;
       out.status = status_;
       return out;
     }
@@ -364,6 +386,7 @@ class DoorOpening {
       return stop(state, failure);
     }
     out.T_world_ee = T_cmd_;
+    out.curl_pair = curl_;
     out.status = status_;
     return out;
   }
@@ -454,6 +477,7 @@ class DoorOpening {
     }
     DoorOutput out;
     out.T_world_ee = T_cmd_;
+    out.curl_pair = curl_;
     out.status = status_;
     return out;
   }
@@ -703,6 +727,7 @@ class DoorOpening {
     open_sign_ = turned >= 0.0 ? 1.0 : -1.0;
     next_step(DoorStep::open, stamp);
     monitor_select();
+    curl_ = c_.open_turn < 1.0;
     return nullptr;
   }
 
@@ -718,13 +743,21 @@ class DoorOpening {
     return r;
   }
 
-  const char* run_open(const Isometry3& T_w_ee, double /*stamp*/) noexcept {
+  const char* run_open(const Isometry3& T_w_ee, double stamp) noexcept {
     DoorFindings& f = status_.findings;
     const Vector3 p = T_w_ee * c_.tips[2];
     record(p, false);
     f.angle = angle_of(p);
     if (f.angle >= c_.open_angle) {
       status_.done = true;
+      return nullptr;
+    }
+    if (phase_ == 0) {  // hold the door (and the lift) while the hand curls fingers 1 and 2
+      regulate(Vector3::UnitZ(), -held_force());
+      if (!curl_ || stamp - t_phase_ >= c_.curl_time) {
+        phase_ = 1;
+        (void)anchor_open(T_cmd_ * c_.tips[2]);
+      }
       return nullptr;
     }
     if (f.fits != open_fits_) {
@@ -738,7 +771,7 @@ class DoorOpening {
     const double dphi = open_sign_ * c_.open_speed * c_.cycle_period / open_radius_;
     open_phi_ += dphi;
     const double r = open_radius_ + radial_offset_;
-    yaw(dphi, T_cmd_ * c_.tips[2]);
+    yaw(c_.open_turn * dphi, T_cmd_ * c_.tips[2]);  // the palm lags the door (fixed finger held)
     Vector3 tip = T_cmd_ * c_.tips[2];
     tip.x() = f.hinge.x() + r * std::cos(open_phi_);
     tip.y() = f.hinge.y() + r * std::sin(open_phi_);
@@ -776,6 +809,7 @@ class DoorOpening {
   double open_sign_ = 1.0;
   double radial_offset_ = 0.0;
   int open_fits_ = 0;
+  bool curl_ = false;
 };
 
 }  // namespace forcesense

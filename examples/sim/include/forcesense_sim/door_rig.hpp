@@ -12,7 +12,8 @@
 /// saturation flagged). Assumptions where nothing is published: the sensor frame is the flange
 /// (frame 7); the palm is `palm_offset` along its z axis, turned 90° about z so that the sensor y
 /// axis is the end-effector x axis (toward the fixed finger; the thesis' n_y alignment torque is
-/// then the moment about the vertical); the hand's CoG is 60 mm along the sensor z axis.
+/// then the moment about the vertical); the hand's CoG is 60 mm along the sensor z axis, and stays
+/// there when fingers 1 and 2 curl (their motion moves it by a few millimetres, not modelled).
 #pragma once
 
 #include <algorithm>
@@ -21,6 +22,7 @@
 #include <cstdint>
 #include <limits>
 #include <numbers>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -85,8 +87,12 @@ struct DoorRigConfig {
   double spread = units::from_deg(60.0);  ///< BH8 spread: fingers 120° apart
   double inner = units::from_deg(40.0);   ///< BH8 inner flexure (outer = inner / 3)
   double tip_radius = 0.012;              ///< rounded fingertip radius [m]
-  double centring_gain = 0.0;             ///< the servo IK's null-space centring, per step
-  double limit_margin = 0.1;              ///< the servo IK's joint-limit repulsion zone [rad]
+  /// Inner flexure of fingers 1 and 2 when the task curls them (`DoorRig::curl_pair`): the BH8's
+  /// end of range, robots/barrett_bh8.md [rad]
+  double curled_inner = units::from_deg(140.0);
+  double finger_rate = 2.0;    ///< flexure rate of a moving finger (assumed; not published) [rad/s]
+  double centring_gain = 0.0;  ///< the servo IK's null-space centring, per step
+  double limit_margin = 0.1;   ///< the servo IK's joint-limit repulsion zone [rad]
 };
 
 /// \brief The depth camera's latch estimate: the true point plus an error of at most
@@ -149,10 +155,14 @@ inline Isometry3 task_start_pose(const Vector3& latch,
   return T;
 }
 
-/// \brief Fingertip sphere centres in the palm (end-effector) frame from the BH8 kinematics
-/// (robots/barrett_bh8.md): spread for fingers 1 and 2, the inner flexure for all three, the
-/// outer joint at a third of it; each centre is the tip frame moved back by the tip radius.
-inline std::array<Vector3, 3> bh8_fingertips(double spread, double inner, double tip_radius) {
+/// \brief Fingertip sphere centres in the BH8 palm frame W from the hand's kinematics
+/// (robots/barrett_bh8.md): spread for fingers 1 and 2, the inner flexure `pair_inner` for them
+/// and `inner` for the fixed finger 3, each outer joint at a third of its inner one; each centre is
+/// the tip frame moved back by the tip radius.
+inline std::array<Vector3, 3> bh8_fingertips(double spread,
+                                             double inner,
+                                             double tip_radius,
+                                             double pair_inner) {
   std::array<Vector3, 3> tips;
   const auto tip = [&](const auto& chain_tag, const auto& q) {
     using C = std::decay_t<decltype(chain_tag)>;
@@ -165,11 +175,27 @@ inline std::array<Vector3, 3> bh8_fingertips(double spread, double inner, double
   using F1 = Chain<robots::BarrettBh8Finger<1>>;
   using F2 = Chain<robots::BarrettBh8Finger<2>>;
   using F3 = Chain<robots::BarrettBh8Finger<3>>;
-  tips[0] = tip(F1{}, F1::JointVector(spread, inner, inner / 3.0));
-  tips[1] = tip(F2{}, F2::JointVector(spread, inner, inner / 3.0));
+  tips[0] = tip(F1{}, F1::JointVector(spread, pair_inner, pair_inner / 3.0));
+  tips[1] = tip(F2{}, F2::JointVector(spread, pair_inner, pair_inner / 3.0));
   tips[2] = tip(F3{}, F3::JointVector(inner, inner / 3.0));
   return tips;
 }
+
+/// \brief The door task's path as the placement search checks it (`DoorOpening`'s steps 4 and 5):
+/// the grasp point on the door's arc from closed to `open_angle`, with the palm facing the door up
+/// to `ajar_angle` (the pull) and turning by `palm_turn` of the door's turn beyond it (step 5,
+/// `DoorConfig::open_turn`).
+struct DoorPath {
+  double open_angle = units::from_deg(90.0);  ///< the opening the path goes to [rad]
+  double ajar_angle = units::from_deg(5.0);   ///< where the pull hands over to step 5 [rad]
+  double palm_turn = 1.0;                     ///< the palm's turn per door turn past `ajar_angle`
+  double standoff = 0.1;  ///< fingertip 3's distance from the face before the approach [m]
+
+  /// \brief The palm's turn from facing the closed door when the door is at `door` [rad].
+  [[nodiscard]] double palm_angle(double door) const noexcept {
+    return door <= ajar_angle ? door : ajar_angle + palm_turn * (door - ajar_angle);
+  }
+};
 
 /// \brief Where the operator parks the mobile base for one door (the thesis' assumption "the task
 /// lies inside the arm's dexterous workspace"), as the latch point in Global; see
@@ -178,6 +204,7 @@ struct Placement {
   Vector3 latch = Vector3::Zero();  ///< latch point in Global for the door's height [m]
   double margin = 0.0;     ///< smallest shoulder-to-wrist distance margin along the path [m]
   double clearance = 0.0;  ///< the shoulder's horizontal distance from the door's swept sector [m]
+  bool followed = false;   ///< the rig followed the path from here (`follows_door_path`)
 };
 
 /// \brief Reachability search for one door: the latch position (x, y at the door's latch height)
@@ -187,48 +214,44 @@ struct Placement {
 /// the wrist centre's distance from the shoulder is set by the elbow alone: between
 /// sqrt(l3^2 + l5^2 + 2 l3 l5 cos q4_max) (elbow at its limit) and l3 + l5 (straight), with
 /// l3 = |d3|, l5 = |d5| and q4_max the elbow limit; joints 1-3 and 5-7 then orient the arm and the
-/// hand. The path: the task's start pose (`start`), fingertip 3 at the closed door `standoff` [m]
-/// in front of the latch and on the face, then on the door's arc from 0 to `open_angle` with the
-/// palm facing the door (as `DoorOpening` commands it), for the face direction the cabinet has. The
+/// hand. The path: the task's start pose (`start`), fingertip 3 at the closed door
+/// `path.standoff` [m] in front of the latch and on the face, then on the door's arc as `path`
+/// describes it (as `DoorOpening` commands it), for the face direction the cabinet has. The
 /// wrist centre sits at a fixed point of the palm frame (it is on joint 7's axis), found from the
 /// chain. The search takes a 1 cm grid ahead of the shoulder (up to 1.2 m ahead, +-1.2 m across)
 /// and ranks the points by their smallest margin to either end of the shell, among the points where
-/// the door's swept sector (radius plus the free edge, 0 to `open_angle`) keeps `clear` from the
-/// shoulder's vertical line. Joint limits other than the elbow's are not part of the shell; instead
-/// the best candidates, in order, are run through `follows_door_path` (at most `max_tries`,
+/// the door's swept sector (radius plus the free edge, 0 to `path.open_angle`) keeps `clear` from
+/// the shoulder's vertical line. Joint limits other than the elbow's are not part of the shell;
+/// instead the best candidates, in order, are run through `follows_door_path` (at most `max_tries`,
 /// skipping any within 15 cm of one that failed) and the first that the rig follows is returned
 /// (the best of the shell if none).
 ///
 /// \param[in] config     the rig's settings (palm offset, fingers)
 /// \param[in] cabinet    the door (radius, hinge side, face yaw, latch height, free edge)
-/// \param[in] open_angle the opening the path goes to [rad]
-/// \param[in] standoff   fingertip 3's distance from the face on the approach [m]
+/// \param[in] path       the task's path
 /// \param[in] clear      distance kept between the shoulder and the door's swept sector [m]
 /// \param[in] max_tries  candidates checked with `follows_door_path`
 /// \param[in] start      where the task starts, relative to the latch
 /// \return the best latch point with its margin and clearance
 inline Placement dexterous_latch(const DoorRigConfig& config,
                                  const CabinetParams& cabinet,
-                                 double open_angle,
-                                 double standoff = 0.1,
+                                 const DoorPath& path,
                                  double clear = 0.05,
                                  int max_tries = 30,
                                  const DoorStart& start = {});
 
 /// \brief True when the rig, built at the task's start pose (`start`), follows a straight line to
-/// fingertip 3 `standoff` [m] in front of the closed door's latch with the palm facing it, the
-/// approach to the face and the door's arc to `open_angle`, every cycle within 5 mm (the
-/// `dexterous_latch` check; no contact forces, the path is commanded directly).
-/// \param[in] config     the rig's settings
-/// \param[in] cabinet    the door, placed
-/// \param[in] open_angle the opening the path goes to [rad]
-/// \param[in] standoff   fingertip 3's distance from the face before the approach [m]
-/// \param[in] start      where the rig starts, relative to the latch
+/// fingertip 3 `path.standoff` [m] in front of the closed door's latch with the palm facing it,
+/// the approach to the face and the door's arc as `path` describes it, every cycle within 5 mm
+/// (the `dexterous_latch` check; no contact forces, the path is commanded directly).
+/// \param[in] config  the rig's settings
+/// \param[in] cabinet the door, placed
+/// \param[in] path    the task's path
+/// \param[in] start   where the rig starts, relative to the latch
 /// \return true when every cycle was followed
 inline bool follows_door_path(const DoorRigConfig& config,
                               const CabinetParams& cabinet,
-                              double open_angle,
-                              double standoff,
+                              const DoorPath& path,
                               const DoorStart& start = {});
 
 /// \brief The simulated robot (see the file comment).
@@ -312,13 +335,16 @@ class DoorRig {
   [[nodiscard]] static DoorArm chain_for(const DoorRigConfig& config) { return make_chain(config); }
 
   /// \brief Fingertip centres in the palm (end-effector) frame for `config` [m].
-  /// \param[in] config the settings
+  /// \param[in] config     the settings
+  /// \param[in] pair_inner inner flexure of fingers 1 and 2 (default: `config.inner`) [rad]
   /// \return the three centres (index 2: the fixed finger)
-  [[nodiscard]] static std::array<Vector3, 3> fingertips_for(const DoorRigConfig& config) {
+  [[nodiscard]] static std::array<Vector3, 3> fingertips_for(
+      const DoorRigConfig& config, double pair_inner = std::numeric_limits<double>::quiet_NaN()) {
     // The BH8 palm frame W has the fixed finger along +y; the end-effector frame has it along +x.
     const Matrix3 R_ee_w =
         Eigen::AngleAxisd(-std::numbers::pi / 2.0, Vector3::UnitZ()).toRotationMatrix();
-    auto tips = bh8_fingertips(config.spread, config.inner, config.tip_radius);
+    auto tips = bh8_fingertips(config.spread, config.inner, config.tip_radius,
+                               std::isnan(pair_inner) ? config.inner : pair_inner);
     for (auto& t : tips) {
       t = R_ee_w * t;
     }
@@ -331,8 +357,16 @@ class DoorRig {
   /// \brief The sensor as mounted, with the true hand mass (range: ATI Gamma SI-130-10).
   [[nodiscard]] const Wrist& wrist() const noexcept { return wrist_; }
 
-  /// \brief Fingertip centres in the palm frame [m].
+  /// \brief Fingertip centres in the palm frame [m] (fingers 1 and 2 as they are now).
   [[nodiscard]] const std::array<Vector3, 3>& tips_ee() const noexcept { return tips_; }
+
+  /// \brief Curls fingers 1 and 2 to `DoorRigConfig::curled_inner` (true) or opens them back to
+  /// `DoorRigConfig::inner` (false); they move at `finger_rate` during the following `follow()`
+  /// cycles, the fixed finger stays.
+  void curl_pair(bool curled) noexcept { pair_goal_ = curled ? c_.curled_inner : c_.inner; }
+
+  /// \brief Inner flexure of fingers 1 and 2 now [rad].
+  [[nodiscard]] double pair_inner() const noexcept { return pair_inner_; }
 
   /// \brief True joints [rad].
   [[nodiscard]] const JointVector& q() const noexcept { return q_; }
@@ -351,9 +385,15 @@ class DoorRig {
   /// \brief True when the last IK step was refused (singular or bad input).
   [[nodiscard]] bool ik_failed() const noexcept { return ik_failed_; }
 
-  /// \brief One servo cycle toward the commanded palm pose.
+  /// \brief One servo cycle toward the commanded palm pose (and of the fingers toward
+  /// `curl_pair`'s goal).
   /// \param[in] T_world_target commanded palm pose, world [m]
   void follow(const Isometry3& T_world_target) noexcept {
+    if (pair_inner_ != pair_goal_) {
+      const double step = c_.finger_rate * c_.cycle_period;
+      pair_inner_ += std::clamp(pair_goal_ - pair_inner_, -step, step);
+      tips_ = fingertips_for(c_, pair_inner_);
+    }
     const Isometry3 T_base = chain_.T_world_base.inverse() * T_world_target;
     const auto st = ik_.toward(state_, T_base, IkMode::pose);
     ik_failed_ = !st.ok();
@@ -416,6 +456,8 @@ class DoorRig {
     wrist_ = *Wrist::make(DoorArm::flange, Isometry3::Identity(), ati_gamma_si_130_10,
                           ToolLoad{c.hand_mass, c.hand_cog});
     tips_ = fingertips_for(c);
+    pair_inner_ = c.inner;
+    pair_goal_ = c.inner;
     for (int i = 0; i < 6; ++i) {
       const double b = i < 3 ? c.bias_force : c.bias_moment;
       bias_(i) = rng_.uniform(-b, b);
@@ -452,13 +494,14 @@ class DoorRig {
   std::array<Vector3, 3> tip_force_{};
   Wrench contact_{};
   std::uint32_t sequence_ = 0;
+  double pair_inner_ = 0.0;
+  double pair_goal_ = 0.0;
   bool ik_failed_ = false;
 };
 
 inline bool follows_door_path(const DoorRigConfig& config,
                               const CabinetParams& cabinet,
-                              double open_angle,
-                              double standoff,
+                              const DoorPath& path,
                               const DoorStart& start) {
   const Cabinet door(cabinet);
   const Vector3 into = door.into_face();
@@ -468,8 +511,9 @@ inline bool follows_door_path(const DoorRigConfig& config,
   const auto pose = [&](double th, double back) {
     const Vector3 t = std::cos(th) * t0 + std::sin(th) * n0;
     const Vector3 n = std::cos(th) * n0 - std::sin(th) * t0;
+    const double palm = path.palm_angle(th);
     Isometry3 T = Isometry3::Identity();
-    T.linear() = palm_facing(-n);
+    T.linear() = palm_facing(std::sin(palm) * t0 - std::cos(palm) * n0);
     Vector3 tip = door.hinge() + cabinet.radius * t + (config.tip_radius + back) * n;
     tip.z() = cabinet.latch.z();
     T.translation() = tip - T.linear() * tip3;
@@ -487,6 +531,8 @@ inline bool follows_door_path(const DoorRigConfig& config,
     return !rig->ik_failed() && (rig->T_world_ee().translation() - T.translation()).norm() <= 0.005;
   };
   // The start and the stand-off pose share the palm's orientation: a straight line between them.
+  const double standoff = path.standoff;
+  const double open_angle = path.open_angle;
   const Isometry3 T_stand = pose(0.0, standoff);
   const Vector3 move = T_stand.translation() - T_start.translation();
   int n = static_cast<int>(std::ceil(move.norm() / (speed * dt)));
@@ -513,8 +559,7 @@ inline bool follows_door_path(const DoorRigConfig& config,
 
 inline Placement dexterous_latch(const DoorRigConfig& config,
                                  const CabinetParams& cabinet,
-                                 double open_angle,
-                                 double standoff,
+                                 const DoorPath& path,
                                  double clear,
                                  int max_tries,
                                  const DoorStart& start) {
@@ -545,14 +590,16 @@ inline Placement dexterous_latch(const DoorRigConfig& config,
     return Vector3(T * wrist_tool);
   };
   rel.push_back(task_start_pose(Vector3::Zero(), into0, start) * wrist_tool);
-  rel.push_back(palm_at(-(standoff + config.tip_radius) * into0, into0));
+  const double open_angle = path.open_angle;
+  rel.push_back(palm_at(-(path.standoff + config.tip_radius) * into0, into0));
   const int n_arc = 46;
   for (int k = 0; k < n_arc; ++k) {
     const double th = open_angle * k / (n_arc - 1);
     const Vector3 t = std::cos(th) * t0 + std::sin(th) * n0;
     const Vector3 n = std::cos(th) * n0 - std::sin(th) * t0;
     const Vector3 tip = -cabinet.radius * t0 + cabinet.radius * t + config.tip_radius * n;
-    rel.push_back(palm_at(tip, -n));
+    const double palm = path.palm_angle(th);
+    rel.push_back(palm_at(tip, std::sin(palm) * t0 - std::cos(palm) * n0));
   }
   std::vector<Placement> candidates;
   for (int i = 0; i <= 120; ++i) {
@@ -611,12 +658,47 @@ inline Placement dexterous_latch(const DoorRigConfig& config,
     ++tried;
     CabinetParams c = cabinet;
     c.latch = p.latch;
-    if (follows_door_path(config, c, open_angle, standoff, start)) {
-      return p;
+    if (follows_door_path(config, c, path, start)) {
+      Placement found = p;
+      found.followed = true;
+      return found;
     }
     failed.push_back(p.latch);
   }
   return fallback;
+}
+
+/// \brief Where to park the base for one door and how far the palm turns in step 5.
+struct DoorPlan {
+  Placement placement;     ///< where the operator parks the base
+  double palm_turn = 1.0;  ///< `DoorPath::palm_turn` (the task's `DoorConfig::open_turn`)
+};
+
+/// \brief The palm turn and placement for one door: `dexterous_latch` for `path` with each of
+/// `turns` as its `palm_turn`; of the placements the rig follows, the one with the largest margin
+/// (ties: the earlier turn). With none followed, the first turn's best of the shell.
+/// \param[in] config  the rig's settings
+/// \param[in] cabinet the door
+/// \param[in] path    the task's path (its `palm_turn` is replaced by each of `turns`)
+/// \param[in] turns   palm turns to try, each in [0, 1]; not empty
+/// \return the plan
+inline DoorPlan plan_door(const DoorRigConfig& config,
+                          const CabinetParams& cabinet,
+                          DoorPath path,
+                          std::span<const double> turns) {
+  DoorPlan best;
+  bool first = true;
+  for (const double turn : turns) {
+    path.palm_turn = turn;
+    const Placement p = dexterous_latch(config, cabinet, path);
+    const bool better =
+        p.followed && (!best.placement.followed || p.margin > best.placement.margin);
+    if (first || better) {
+      best = {p, turn};
+      first = false;
+    }
+  }
+  return best;
 }
 
 /// \brief `cabinet` as the base ends up parked for `placement`: the latch at the placement's point
@@ -641,15 +723,15 @@ inline CabinetParams parked(const CabinetParams& cabinet,
 /// +-`parking_error` [m] along x and y.
 /// \param[in,out] rng           the stream (the cabinet, then the parking error)
 /// \param[in]     config        the rig's settings
-/// \param[in]     open_angle    the opening the task goes to [rad]
+/// \param[in]     path          the task's path
 /// \param[in]     parking_error bound of the parking error per axis [m]
 /// \return the cabinet
 inline CabinetParams random_cabinet_in_reach(Random& rng,
                                              const DoorRigConfig& config,
-                                             double open_angle,
+                                             const DoorPath& path,
                                              double parking_error = 0.02) {
   const CabinetParams c = random_cabinet(rng);
-  return parked(c, dexterous_latch(config, c, open_angle), rng, parking_error);
+  return parked(c, dexterous_latch(config, c, path), rng, parking_error);
 }
 
 }  // namespace forcesense::sim
