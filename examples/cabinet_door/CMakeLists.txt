@@ -19,7 +19,7 @@ if(FORCESENSE_SANITIZE)
   target_compile_options(cabinet_door_core PRIVATE -O2)
 endif()
 add_executable(cabinet_door main.cpp)
-# JsonWriter is shared with the RRC demo.
+# JsonWriter and the gnuplot helpers are shared with the RRC demo.
 target_include_directories(cabinet_door PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../rrc_collision)
 target_link_libraries(cabinet_door PRIVATE cabinet_door_core)
 if(COMMAND forcesense_configure_target)
@@ -32,6 +32,11 @@ if(COMMAND forcesense_configure_target)
   add_test(NAME "example: cabinet_door json"
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cabinet_door> "-DARGS=--seed|3|--json|--trials|4"
                    -DMAX_SECONDS=120 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_cabinet_door.cmake)
+  # --plot: the arc with the hinge fits and the force per step, as PNG files (with gnuplot).
+  add_test(NAME "example: cabinet_door --plot"
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cabinet_door> "-DARGS=--seed|3"
+                   -DDIR=${CMAKE_CURRENT_BINARY_DIR}/plot_check
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/check_cabinet_door_plot.cmake)
 endif()
 if(DEFINED FORCESENSE_BUILD_EXAMPLES AND NOT FORCESENSE_BUILD_EXAMPLES)
   set_target_properties(cabinet_door PROPERTIES EXCLUDE_FROM_ALL ON)

@@ -153,6 +153,12 @@ TrialResult run_trial(const TrialOptions& options) {
       const auto arc = task.arc();
       const auto hyper = fs::fit_circle(arc, fs::CircleMethod::hyper);
       r.hyper_error_pull = hyper ? centre_error(hyper->centre, r.true_hinge) : inf;
+      r.pull_hinge = status.findings.hinge;
+      r.pull_radius = status.findings.radius;
+      if (hyper) {
+        r.hyper_hinge = hyper->centre;
+        r.hyper_radius = hyper->radius;
+      }
       palm_open = rig.T_world_ee().linear().col(2);
       door_open = cabinet.angle();
     }

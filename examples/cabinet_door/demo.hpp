@@ -64,14 +64,18 @@ struct TrialResult {
   double radius_error = 0.0;      ///< prior fit radius - truth [m]
   double hinge_error_pull = 0.0;  ///< the prior fit's error at the end of step 4 [m]
   double hyper_error_pull = 0.0;  ///< free Hyper fit on the same step-4 arc [m] (Inf if refused)
-  double pull_angle = 0.0;        ///< angle reached in step 4 [rad]
-  double palm_turn = 1.0;         ///< the plan's palm turn in step 5 (`DoorConfig::open_turn`)
-  double open_palm_turn = 0.0;    ///< the palm's true turn in step 5 (horizontal) [rad]
-  double open_door_turn = 0.0;    ///< the door's true turn in step 5 [rad]
-  double open_pair_force = 0.0;   ///< largest force on fingertip 1 or 2 in step 5, curled [N]
-  bool side_correct = false;      ///< the hinge side found is the true one
-  double door_angle = 0.0;        ///< true door angle at the end [rad]
-  double max_true_force = 0.0;    ///< largest true contact force norm [N]
+  Eigen::Vector2d pull_hinge = Eigen::Vector2d::Zero();   ///< prior fit's centre, end of step 4
+  double pull_radius = 0.0;                               ///< its radius [m]
+  Eigen::Vector2d hyper_hinge = Eigen::Vector2d::Zero();  ///< Hyper fit's centre (step-4 arc)
+  double hyper_radius = 0.0;                              ///< its radius [m] (0 if refused)
+  double pull_angle = 0.0;                                ///< angle reached in step 4 [rad]
+  double palm_turn = 1.0;        ///< the plan's palm turn in step 5 (`DoorConfig::open_turn`)
+  double open_palm_turn = 0.0;   ///< the palm's true turn in step 5 (horizontal) [rad]
+  double open_door_turn = 0.0;   ///< the door's true turn in step 5 [rad]
+  double open_pair_force = 0.0;  ///< largest force on fingertip 1 or 2 in step 5, curled [N]
+  bool side_correct = false;     ///< the hinge side found is the true one
+  double door_angle = 0.0;       ///< true door angle at the end [rad]
+  double max_true_force = 0.0;   ///< largest true contact force norm [N]
   std::array<double, 5> max_true_force_step{};  ///< per step [N]
   double overshoot = 0.0;  ///< largest measured force above its step's limit [N] (0 if none)
   double sim_time = 0.0;   ///< simulated time [s]

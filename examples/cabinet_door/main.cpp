@@ -10,6 +10,7 @@
 
 #include "demo.hpp"
 #include "fault_trials.hpp"
+#include "gnuplot.hpp"
 #include "json.hpp"
 
 namespace {
@@ -18,7 +19,8 @@ namespace fs = forcesense;
 using rrc_demo::JsonWriter;
 
 constexpr const char* usage =
-    "usage: cabinet_door [--seed N] [--trials N] [--faults] [--json] [--csv DIR] [--help]\n"
+    "usage: cabinet_door [--seed N] [--trials N] [--faults] [--json] [--csv DIR] [--plot DIR]\n"
+    "                    [--help]\n"
     "\n"
     "Opens a simulated cabinet door with the thesis' five steps (vision estimate, touch and\n"
     "align, lift the latch, pull ajar fitting the hinge, open to 90 deg) on a simulated Schunk\n"
@@ -35,6 +37,8 @@ constexpr const char* usage =
     "              and with a 30 N push during it; prints each stop and its reason\n"
     "  --json      print one JSON object (SI units) instead of the report\n"
     "  --csv DIR   write the single run's per-cycle log and arc as CSV files into DIR\n"
+    "  --plot DIR  render the single run's arc with the hinge fits (cf. thesis Figure 6-10) and\n"
+    "              its force per step with the limit as PNG files into DIR, with gnuplot\n"
     "  --help      this text\n";
 
 bool parse_uint(std::string_view s, unsigned long long& out) {
@@ -117,6 +121,7 @@ void step_json(JsonWriter& j, const door_demo::TrialResult& r) {
         j.key("hinge_left").value(f.side == fs::HingeSide::left);
         j.key("side_sigmas").value(f.side_sigmas);
         j.key("angle_reached_rad").value(f.angle);
+        j.key("palm_turn").value(r.palm_turn);
         break;
     }
     j.end_object();
@@ -212,8 +217,8 @@ void text_report(const door_demo::TrialResult& r) {
       "  end of step 4: prior fit error %.1f mm, free Hyper fit on the same arc %.1f mm, pulled to "
       "%.1f deg\n",
       1e3 * r.hinge_error_pull, 1e3 * r.hyper_error_pull, fs::units::to_deg(r.pull_angle));
-  std::printf("  angle reached %.1f deg (door truth %.1f deg)\n", fs::units::to_deg(f.angle),
-              fs::units::to_deg(r.door_angle));
+  std::printf("  angle reached %.1f deg (door truth %.1f deg), the palm turning %.2f of the door\n",
+              fs::units::to_deg(f.angle), fs::units::to_deg(r.door_angle), r.palm_turn);
   std::printf("%s\n",
               r.success ? "door open" : ("stopped in " + r.stop_step + ": " + r.reason).c_str());
 }
@@ -240,6 +245,77 @@ bool write_csv(const door_demo::TrialResult& r, const std::string& dir) {
   return static_cast<bool>(log) && static_cast<bool>(arc);
 }
 
+// arc.png: the recorded grasp-point arc with the hinge fits and the true hinge (thesis Figure
+// 6-10); force.png: the force norm per step against the 4 lbf limit.
+std::string write_plots(const door_demo::TrialResult& r, const std::string& dir) {
+  using rrc_demo::add;
+  if (std::string notice = rrc_demo::prepare_plots(dir); !notice.empty()) {
+    return notice;
+  }
+  {
+    std::ofstream arc(dir + "/arc_plot.dat");
+    for (std::size_t i = 0; i < r.arc.size(); ++i) {
+      arc << r.arc[i].x() << ' ' << r.arc[i].y() << ' ' << (i < r.pull_points ? 4 : 5) << '\n';
+    }
+    std::ofstream hinges(dir + "/hinges_plot.dat");
+    hinges << r.true_hinge.x() << ' ' << r.true_hinge.y() << '\n';
+    std::ofstream force(dir + "/force_plot.dat");
+    for (const auto& l : r.log) {
+      force << l.t << ' ' << l.step + 1 << ' ' << l.force << ' ' << l.true_force << '\n';
+    }
+    if (!arc || !hinges || !force) {
+      return "cannot write the plot data into " + dir;
+    }
+  }
+  std::string g;
+  add(g, "reset\nset terminal pngcairo size 800,800 font 'sans,10'\nset output '%s/arc.png'\n",
+      dir.c_str());
+  add(g, "set size ratio -1\nset grid\nset key outside bottom center horizontal\n");
+  add(g, "set xlabel 'Global x [m]'\nset ylabel 'Global y [m]'\n");
+  add(g, "set title 'Cabinet seed %llu: grasp-point arc and hinge fits'\n",
+      static_cast<unsigned long long>(r.seed));
+  add(g, "set parametric\nset trange [0:2*pi]\nset samples 2000\n");
+  // The view: the arc and the true hinge, 5 cm around them.
+  Eigen::Vector2d lo = r.true_hinge;
+  Eigen::Vector2d hi = r.true_hinge;
+  for (const auto& p : r.arc) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  add(g, "set xrange [%.4f:%.4f]\nset yrange [%.4f:%.4f]\n", lo.x() - 0.05, hi.x() + 0.05,
+      lo.y() - 0.05, hi.y() + 0.05);
+  std::string curves;
+  const auto circle = [&](const Eigen::Vector2d& c, double radius, const char* style,
+                          const char* title) {
+    if (radius > 0.0) {
+      add(curves, "%.6f + %.6f * cos(t), %.6f + %.6f * sin(t) w l %s t '%s', ", c.x(), radius,
+          c.y(), radius, style, title);
+    }
+  };
+  const auto& f = r.status.findings;
+  circle(r.pull_hinge, r.pull_radius, "lw 1.5 lc rgb '#1f77b4'", "prior fit, end of step 4");
+  circle(r.hyper_hinge, r.hyper_radius, "dt 2 lc rgb '#d62728'", "free Hyper fit, step-4 arc");
+  circle(f.hinge, f.hinge_found ? f.radius : 0.0, "lc rgb '#2ca02c'", "prior fit, whole arc");
+  // The circles first, the recorded points over them.
+  g += "plot " + curves;
+  add(g,
+      "'%s/arc_plot.dat' u ($3 == 4 ? $1 : 1/0):2 w p pt 7 ps 0.5 lc rgb 'black' "
+      "t 'arc, step 4', '' u ($3 == 5 ? $1 : 1/0):2 w p pt 7 ps 0.3 lc rgb '#ff7f0e' "
+      "t 'arc, step 5', '%s/hinges_plot.dat' u 1:2 w p pt 2 ps 2 lc rgb 'black' "
+      "t 'true hinge'\n",
+      dir.c_str(), dir.c_str());
+  add(g, "reset\nset terminal pngcairo size 1000,450 font 'sans,10'\nset output '%s/force.png'\n",
+      dir.c_str());
+  add(g, "set grid\nset xlabel 'time [s]'\nset ylabel 'force norm [N]'\nset key top left\n");
+  add(g, "set title 'Contact force per step (colour: step 1-5) and the 4 lbf limit'\n");
+  add(g,
+      "plot '%s/force_plot.dat' u 1:3:2 w l lc variable lw 1.2 t 'measured (isolated)', "
+      "'' u 1:4 w l lc rgb '#7f7f7f' t 'true contact', %.4f w l dt 2 lc rgb 'black' "
+      "t '4 lbf'\n",
+      dir.c_str(), lbf4);
+  return rrc_demo::render_plots(dir, g);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -248,6 +324,7 @@ int main(int argc, char** argv) {
   bool json = false;
   bool faults = false;
   std::string csv_dir;
+  std::string plot_dir;
   for (int i = 1; i < argc; ++i) {
     const std::string_view a = argv[i];
     const auto value = [&](const char* name) -> std::string_view {
@@ -276,6 +353,8 @@ int main(int argc, char** argv) {
       faults = true;
     } else if (a == "--csv") {
       csv_dir = std::string(value("--csv"));
+    } else if (a == "--plot") {
+      plot_dir = std::string(value("--plot"));
     } else {
       std::fprintf(stderr, "cabinet_door: unknown option '%s'\n%s", argv[i], usage);
       return 2;
@@ -366,12 +445,18 @@ int main(int argc, char** argv) {
     return 0;
   }
   options.seed = seed;
-  options.log = !csv_dir.empty();
+  options.log = !csv_dir.empty() || !plot_dir.empty();
   std::fprintf(stderr, "  cabinet seed %llu ...\n", seed);
   const auto r = door_demo::run_trial(options);
   if (!csv_dir.empty() && !write_csv(r, csv_dir)) {
     std::fprintf(stderr, "cabinet_door: cannot write the CSV files into %s\n", csv_dir.c_str());
     return 1;
+  }
+  if (!plot_dir.empty()) {
+    const std::string notice = write_plots(r, plot_dir);
+    if (!notice.empty()) {
+      std::fprintf(stderr, "cabinet_door: %s\n", notice.c_str());
+    }
   }
   if (json) {
     std::printf("%s\n", single_json(r).c_str());

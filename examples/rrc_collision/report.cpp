@@ -3,15 +3,14 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdarg>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
 #include <forcesense/core/units.hpp>
 #include <forcesense/safety/verdict.hpp>
 
+#include "gnuplot.hpp"
 #include "json.hpp"
 
 namespace rrc_demo {
@@ -19,15 +18,6 @@ namespace rrc_demo {
 namespace fs = forcesense;
 
 namespace {
-
-[[gnu::format(printf, 2, 3)]] void add(std::string& s, const char* f, ...) {
-  char buf[1024];
-  va_list ap;
-  va_start(ap, f);
-  std::vsnprintf(buf, sizeof buf, f, ap);
-  va_end(ap);
-  s += buf;
-}
 
 void joint_vector(JsonWriter& w, const JointVector& v, int n = 7) {
   w.begin_array();
@@ -618,13 +608,8 @@ std::string torque_plot(const std::string& data,
 }  // namespace
 
 std::string write_plots(const Result& r, const std::string& dir) {
-  if (std::system("gnuplot --version > /dev/null 2>&1") != 0) {
-    return "gnuplot not found: no plots written (install gnuplot for --plot)";
-  }
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) {
-    return "cannot create " + dir + ": " + ec.message();
+  if (std::string notice = prepare_plots(dir); !notice.empty()) {
+    return notice;
   }
   // The first minute of each run.
   const double t0 = 0.0;
@@ -666,15 +651,7 @@ std::string write_plots(const Result& r, const std::string& dir) {
       "plot '%s' u 1:2:3 w lp pt 7 ps 0.8 lc variable t 'body (colour)', %g w l dt 2 "
       "lc rgb 'black' t '1 lbf'\n",
       map_data.c_str(), fs::units::from_lbf(1.0));
-  const std::string script = dir + "/plots.gp";
-  {
-    std::ofstream f(script);
-    f << g;
-  }
-  if (std::system(("gnuplot '" + script + "' > /dev/null 2>&1").c_str()) != 0) {
-    return "gnuplot failed on " + script;
-  }
-  return {};
+  return render_plots(dir, g);
 }
 
 }  // namespace rrc_demo
