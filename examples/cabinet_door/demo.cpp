@@ -35,7 +35,8 @@ TrialResult run_trial(const TrialOptions& options) {
   sim::DoorRigConfig rig_config;
   // Null-space centring keeps the 7-DOF arm's redundancy away from its joint limits on the arc.
   rig_config.centring_gain = options.centring_gain;
-  const sim::CabinetParams door = sim::random_cabinet(rng);
+  sim::CabinetParams door = sim::random_cabinet(rng);
+  door.opens_away = options.push_doors;
   // Planning, before the task runs: the path the task takes (the pull ends near 25 deg on these
   // doors, where the hinge fit's sd passes hinge_sd_limit; step 5 then turns the palm by a
   // fraction of the door's turn), and for each palm turn the placement; the plan keeps the turn
@@ -85,6 +86,7 @@ TrialResult run_trial(const TrialOptions& options) {
   // it by a fraction of a millimetre, so the fit takes 0.5 mm instead of estimating it.
   config.point_sd = 0.5e-3;
   config.open_turn = plan.palm_turn;
+  config.swing = options.push_doors ? fs::DoorSwing::push : fs::DoorSwing::pull;
   config.direction_sd = fs::units::from_deg(1.0);
   fs::DoorVision vision;
   vision.latch = r.vision.latch;

@@ -30,6 +30,7 @@ struct TrialOptions {
   double parking_error = 0.02;  ///< bound of the base's parking error per horizontal axis [m]
   /// Parkings tried: the base is parked again while the start pose is out of the arm's reach
   int max_parkings = 3;
+  bool push_doors = false;  ///< the doors swing away from the robot (the push policy opens them)
   std::vector<forcesense::sim::Fault> faults;  ///< injected on the F/T samples (wrench_faults.hpp)
   std::vector<forcesense::sim::Push> pushes;   ///< true contact pushes on the hand
 };

@@ -19,8 +19,8 @@ namespace fs = forcesense;
 using rrc_demo::JsonWriter;
 
 constexpr const char* usage =
-    "usage: cabinet_door [--seed N] [--trials N] [--faults] [--json] [--csv DIR] [--plot DIR]\n"
-    "                    [--help]\n"
+    "usage: cabinet_door [--seed N] [--trials N] [--push] [--faults] [--json] [--csv DIR]\n"
+    "                    [--plot DIR] [--help]\n"
     "\n"
     "Opens a simulated cabinet door with the thesis' five steps (vision estimate, touch and\n"
     "align, lift the latch, pull ajar fitting the hinge, open to 90 deg) on a simulated Schunk\n"
@@ -32,6 +32,8 @@ constexpr const char* usage =
     "  --seed N    seed of the cabinet, the vision error, bias and noise (default 1)\n"
     "  --trials N  Monte Carlo: N cabinets with seeds N0, N0+1, ... (N0 = --seed); a failure's\n"
     "              seed reruns it alone with --seed\n"
+    "  --push      doors that swing away from the robot, opened with the push policy (step 4\n"
+    "              pushes into the face, step 5 follows the arc inward)\n"
     "  --faults    fault mode: each fault kind (dropout, NaN, spike, stuck, saturation, bias\n"
     "              drift, late samples) injected on the F/T samples of cabinet --seed, alone\n"
     "              and with a 30 N push during it; prints each stop and its reason\n"
@@ -323,6 +325,7 @@ int main(int argc, char** argv) {
   unsigned long long trials = 0;
   bool json = false;
   bool faults = false;
+  bool push = false;
   std::string csv_dir;
   std::string plot_dir;
   for (int i = 1; i < argc; ++i) {
@@ -349,6 +352,8 @@ int main(int argc, char** argv) {
       }
     } else if (a == "--json") {
       json = true;
+    } else if (a == "--push") {
+      push = true;
     } else if (a == "--faults") {
       faults = true;
     } else if (a == "--csv") {
@@ -414,6 +419,7 @@ int main(int argc, char** argv) {
   }
   const bool tty = isatty(fileno(stderr)) != 0;
   door_demo::TrialOptions options;
+  options.push_doors = push;
   if (trials > 0) {
     const auto mc = door_demo::run_monte_carlo(
         seed, static_cast<int>(trials), options, [tty](int done, int total) {

@@ -108,6 +108,33 @@ TEST_CASE("the door demo over randomised cabinets: success, force stops, hinge f
   }
 }
 
+TEST_CASE("doors that swing away from the robot open to 90 deg with the push policy",
+          "[demo][cabinet]") {
+  door_demo::TrialOptions o;
+  o.push_doors = true;
+  const int n = forcesense::test::trials(10, 4);
+  const auto mc = door_demo::run_monte_carlo(301, n, o, nullptr);
+  REQUIRE(mc.trials == n);
+  int opened = 0;
+  for (const auto& r : mc.results) {
+    INFO("seed " << r.seed << ": " << r.stop_step << ", " << r.reason);
+    REQUIRE(r.cabinet.opens_away);
+    if (!r.success) {
+      CHECK_FALSE(r.reason.empty());
+      continue;
+    }
+    ++opened;
+    // The task's angle is the hand's turn about the fitted hinge; the pushed doors stand at
+    // 90.1-91.0 deg when it reads 90 (seeds 301-320).
+    CHECK_THAT(r.door_angle,
+               WithinAbs(forcesense::units::from_deg(90.0), forcesense::units::from_deg(1.5)));
+    CHECK(r.side_correct);
+    CHECK(r.hinge_error < 0.005);
+    CHECK(r.max_true_force < forcesense::units::from_lbf(4.0));
+  }
+  CHECK(opened == n);  // seeds 301-320: all 20 open
+}
+
 TEST_CASE("the same seed gives the same trial", "[demo][cabinet]") {
   door_demo::TrialOptions o;
   o.seed = 103;

@@ -97,6 +97,33 @@ TEST_CASE("the door stays latched until the release is lifted by its force, then
   CHECK(pull <= p.hinge_friction * 1.05);
 }
 
+TEST_CASE("a push on the face opens a push door away from the robot and holds a pull door shut",
+          "[sim][cabinet]") {
+  for (const bool away : {true, false}) {
+    INFO((away ? "push door" : "pull door"));
+    sim::CabinetParams p;
+    p.opens_away = away;
+    sim::Cabinet cab(p);
+    const fs::Vector3 into = cab.into_face();
+    // The fixed fingertip under the release, lifted past its travel, pressed 2 mm into the face.
+    const fs::Vector3 tip = p.latch - (tip_r - 0.002) * into - tip_r * fs::Vector3::UnitZ() +
+                            0.006 * fs::Vector3::UnitZ();
+    std::array<fs::Vector3, 3> f;
+    for (int i = 0; i < 50; ++i) {
+      cab.step(only_tip3(tip), tip_r, f);
+    }
+    REQUIRE(cab.released());
+    if (away) {
+      // The door turns away from the pushing tip until the push no longer beats the friction.
+      CHECK(cab.angle() > 0.0);
+      CHECK((cab.latch_now() - p.latch).dot(into) > 0.0);
+      CHECK(f[2].dot(into) < 0.0);  // the face pushes back on the tip
+    } else {
+      CHECK(cab.angle() == 0.0);
+    }
+  }
+}
+
 TEST_CASE("the handle's lip holds the fixed finger back but never pushes it off the face",
           "[sim][cabinet]") {
   sim::CabinetParams p;

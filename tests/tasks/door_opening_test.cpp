@@ -107,6 +107,11 @@ TEST_CASE("door opening refuses bad settings with a message naming them", "[task
     CHECK(t.error().message.find("open_turn") != std::string::npos);
   }
   c = fx.config;
+  c.swing = static_cast<fs::DoorSwing>(7);  // neither policy
+  t = Task::make(fx.rig.wrist(), c, fx.vision);
+  REQUIRE_FALSE(t.has_value());
+  CHECK(t.error().message.find("swing") != std::string::npos);
+  c = fx.config;
   c.curl_time = std::numeric_limits<double>::infinity();
   CHECK_FALSE(Task::make(fx.rig.wrist(), c, fx.vision).has_value());
   c.curl_time = 0.0;  // a hand that needs no time

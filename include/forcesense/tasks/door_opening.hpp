@@ -25,6 +25,8 @@
 /// A stop (force limit, sensor fault, the arm not following, a step's time or travel exhausted)
 /// is final: the command holds the measured pose and the status names the reason.
 ///
+/// The door policy (`DoorConfig::swing`) says which way the door opens: a pull door is pulled by
+/// the handle, a push door pushed by the face; the latch policy (`Latch`) how step 3 frees it.
 /// Step 5 keeps the fixed finger on the handle to 90° (the thesis reaches behind the door
 /// instead). With `DoorConfig::open_turn` < 1 the palm turns less than the door, so the wrist
 /// sweeps less of the arm's reach; fingers 1 and 2 are curled first so that they stay off the
@@ -73,7 +75,7 @@ enum class DoorStep : std::uint8_t {
   vision = 0,      ///< 1: move to the pose in front of the latch that the vision estimate gives
   touch = 1,       ///< 2: tare, approach the face, align to it by nulling the vertical torque
   lift_latch = 2,  ///< 3: slide up keeping the normal force, find the latch, keep lifting it
-  pull_ajar = 3,   ///< 4: pull away from the face following the arc; fit the hinge
+  pull_ajar = 3,   ///< 4: pull from the face (push into it: `DoorSwing`) on the arc; fit the hinge
   open = 4,  ///< 5: follow the fitted arc about the hinge to the opening angle (see `open_turn`)
 };
 
@@ -96,6 +98,13 @@ constexpr const char* to_string(DoorStep s) noexcept {
   }
   return "unknown";
 }
+
+/// \brief Door policy: which way the door swings open, seen from the robot. The hinge side is
+/// not set: step 4 finds it from the arc's curvature.
+enum class DoorSwing : std::uint8_t {
+  pull,  ///< toward the robot: step 4 pulls the handle away from the face at `pull_speed`
+  push,  ///< away from it: step 4 pushes the face at `pull_speed`, at most with `normal_force`
+};
 
 /// \brief The vision estimate of step 1: the latch point the operator clicked and the face
 /// direction from the line fitted to the cloud points beside it (thesis step 1).
@@ -179,6 +188,7 @@ struct DoorConfig {
   /// Then open anyway, once `min_pull_distance` is pulled too [rad]
   double max_pull_angle = units::from_deg(30.0);
   double open_angle = units::from_deg(90.0);  ///< opening angle that ends step 5 [rad]
+  DoorSwing swing = DoorSwing::pull;          ///< the door policy
   /// Fraction of the door's turn in step 5 that the palm turns with, in [0, 1]. Below 1 the
   /// task first asks the hand to curl fingers 1 and 2 out of the way (`DoorOutput::curl_pair`)
   /// and holds `curl_time` for it: the fixed finger keeps the handle while the palm lags the
@@ -275,6 +285,9 @@ class DoorOpening {
     }
     if (!(c.point_sd >= 0.0) || !std::isfinite(c.point_sd) || c.fit_every < 1) {
       return bad("point_sd must be finite and >= 0, fit_every >= 1");
+    }
+    if (c.swing != DoorSwing::pull && c.swing != DoorSwing::push) {
+      return bad("swing must be DoorSwing::pull or DoorSwing::push");
     }
     if (!(c.open_turn >= 0.0 && c.open_turn <= 1.0) || !(c.curl_time >= 0.0) ||
         !std::isfinite(c.curl_time)) {
@@ -631,7 +644,7 @@ class DoorOpening {
     } else if (stamp - t_phase_ >= latch_.hold_time) {
       next_step(DoorStep::pull_ajar, stamp);
       monitor_select();
-      pull_dir_ = -into_;
+      pull_dir_ = -away() * into_;
       record(T_w_ee * c_.tips[2], true);
     }
     return nullptr;
@@ -663,6 +676,10 @@ class DoorOpening {
     return std::abs(std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b)));
   }
 
+  /// +1 for a door that opens toward the robot (step 4 moves away from the face), -1 for one that
+  /// opens away from it (step 4 moves into the face).
+  [[nodiscard]] double away() const noexcept { return c_.swing == DoorSwing::pull ? 1.0 : -1.0; }
+
   [[nodiscard]] double held_force() const noexcept {
     const DoorFindings& f = status_.findings;
     const bool cleared =
@@ -676,11 +693,11 @@ class DoorOpening {
     record(p, false);
     if (f.hinge_found) {
       f.angle = angle_of(p);
-      // Pull along the fitted arc's tangent, away from the face.
+      // Along the fitted arc's tangent, away from the face (pull) or into it (push).
       const Eigen::Vector2d r = Eigen::Vector2d(p.x(), p.y()) - f.hinge;
       Vector3 t(-r.y(), r.x(), 0.0);
       t.normalize();
-      if (t.dot(into_) > 0.0) {
+      if (away() * t.dot(into_) > 0.0) {
         t = -t;
       }
       if (f.side_sigmas >= c_.min_side_sigmas) {
@@ -702,12 +719,19 @@ class DoorOpening {
     }
     // Keep the palm facing the door as it turns (fingertips 1 and 2 would otherwise meet the
     // swinging face): turn toward the arc's normal, and null the vertical moment as in step 2.
-    const Vector3 want = -pull_dir_;
+    const Vector3 want = -away() * pull_dir_;
     const Vector3 have = T_cmd_.linear().col(2);
     const double turn = std::atan2(have.cross(want).z(), have.dot(want));
     const double max_turn = c_.free_turn_rate * c_.cycle_period;
     yaw(std::clamp(turn, -max_turn, max_turn) + c_.align_gain * n_.z(), T_cmd_ * c_.tips[2]);
-    T_cmd_.translation() += c_.pull_speed * c_.cycle_period * pull_dir_;
+    // A push moves at pull_speed while the face pushes back less than normal_force, and is held
+    // at that force by the force loop beyond it: unbounded, the push presses the fingertips into
+    // the face until their friction carries part of the lifting force, and a stiff latch drops.
+    const double push = -f_.dot(pull_dir_);
+    const double advance = c_.swing == DoorSwing::pull || push < c_.normal_force
+                               ? c_.pull_speed * c_.cycle_period
+                               : c_.force_gain * (c_.normal_force - push);
+    T_cmd_.translation() += advance * pull_dir_;
     // Follow the arc: null the horizontal force across the pull direction; keep lifting.
     const Vector3 lateral = Vector3::UnitZ().cross(pull_dir_);
     regulate(lateral, 0.0);

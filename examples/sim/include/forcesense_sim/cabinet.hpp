@@ -19,7 +19,9 @@
 ///     follows it in), so the lip holds the finger back and never pushes it off the face;
 ///   - the door stays where it is put: it turns only when the torque the contacts put on it
 ///     passes `hinge_friction`, and only when the latch is released or it is already past the
-///     catch; it cannot close past 0.
+///     catch; it cannot close past 0;
+///   - it opens toward the robot (a pull door: the handle's hook opens it, a push on the face
+///     closes it) or, with `opens_away`, away from it (a push door: the other way round).
 /// Not modelled: the cabinet's carcass and contacts of the palm or links with the door.
 #pragma once
 
@@ -39,8 +41,9 @@ namespace forcesense::sim {
 
 /// \brief One cabinet's description (world = the thesis' Global frame, z up) [SI].
 struct CabinetParams {
-  double radius = 0.45;    ///< hinge axis to the grasp point at the latch [m]
-  bool hinge_left = true;  ///< the hinge is left of the latch, seen from the robot (+y side)
+  double radius = 0.45;     ///< hinge axis to the grasp point at the latch [m]
+  bool hinge_left = true;   ///< the hinge is left of the latch, seen from the robot (+y side)
+  bool opens_away = false;  ///< the door swings away from the robot (a push door)
   Vector3 latch = Vector3(0.90, 0.0, 0.62);  ///< underside of the latch release at the face [m]
   double face_yaw = 0.0;  ///< the face's inward normal is (cos, sin, 0) of this angle [rad]
   double face_stiffness = 5000.0;             ///< fingertip-face contact stiffness [N/m]
@@ -89,6 +92,7 @@ class Cabinet {
     t0_ = p.hinge_left ? across : Vector3(-across);
     hinge_ = p.latch - p.radius * t0_;
     hinge_.z() = 0.0;
+    swing_ = p.opens_away ? -1.0 : 1.0;
   }
 
   /// \brief The description.
@@ -155,7 +159,7 @@ class Cabinet {
           anchor_[i] = Eigen::Vector2d(u, z) + ft / p_.face_stiffness;
         }
         force[i] += normal * n_now + ft.x() * t_now + ft.y() * Vector3::UnitZ();
-        torque -= u * normal;  // the tip pushes the door closed
+        torque -= swing_ * u * normal;  // the tip pushes a pull door closed, a push door open
         stiffness += p_.face_stiffness * u * u;
       } else {
         anchored_[i] = false;
@@ -194,7 +198,7 @@ class Cabinet {
         hook_.y() = std::min(hook_.y(), w);
         const Eigen::Vector2d e = Eigen::Vector2d(u, w) - hook_;
         force[2] -= p_.grip_stiffness * (e.x() * t_now + e.y() * n_now);
-        torque += p_.grip_stiffness * e.y() * hook_.x();
+        torque += swing_ * p_.grip_stiffness * e.y() * hook_.x();
         stiffness += p_.grip_stiffness * hook_.x() * hook_.x();
       } else {
         hooked_ = false;
@@ -214,11 +218,11 @@ class Cabinet {
 
  private:
   [[nodiscard]] Vector3 t() const noexcept {
-    return std::cos(theta_) * t0_ + std::sin(theta_) * n0_;
+    return std::cos(theta_) * t0_ + swing_ * std::sin(theta_) * n0_;
   }
 
   [[nodiscard]] Vector3 n() const noexcept {
-    return std::cos(theta_) * n0_ - std::sin(theta_) * t0_;
+    return std::cos(theta_) * n0_ - swing_ * std::sin(theta_) * t0_;
   }
 
   CabinetParams p_;
@@ -226,6 +230,7 @@ class Cabinet {
   Vector3 n0_;
   Vector3 t0_;
   Vector3 hinge_;
+  double swing_ = 1.0;  // +1: opens toward the robot (along n0), -1: away from it
   double theta_ = 0.0;
   double lift_ = 0.0;
   std::array<Eigen::Vector2d, 3> anchor_{};

@@ -227,7 +227,7 @@ struct Placement {
 /// (the best of the shell if none).
 ///
 /// \param[in] config     the rig's settings (palm offset, fingers)
-/// \param[in] cabinet    the door (radius, hinge side, face yaw, latch height, free edge)
+/// \param[in] cabinet    the door (radius, hinge side, swing, face yaw, latch height, free edge)
 /// \param[in] path       the task's path
 /// \param[in] clear      distance kept between the shoulder and the door's swept sector [m]
 /// \param[in] max_tries  candidates checked with `follows_door_path`
@@ -508,12 +508,13 @@ inline bool follows_door_path(const DoorRigConfig& config,
   const Vector3 t0 = door.hinge_to_latch();
   const Vector3 n0 = -into;
   const Vector3 tip3 = DoorRig::fingertips_for(config)[2];
+  const double swing = cabinet.opens_away ? -1.0 : 1.0;  // as Cabinet turns the door
   const auto pose = [&](double th, double back) {
-    const Vector3 t = std::cos(th) * t0 + std::sin(th) * n0;
-    const Vector3 n = std::cos(th) * n0 - std::sin(th) * t0;
+    const Vector3 t = std::cos(th) * t0 + swing * std::sin(th) * n0;
+    const Vector3 n = std::cos(th) * n0 - swing * std::sin(th) * t0;
     const double palm = path.palm_angle(th);
     Isometry3 T = Isometry3::Identity();
-    T.linear() = palm_facing(std::sin(palm) * t0 - std::cos(palm) * n0);
+    T.linear() = palm_facing(swing * std::sin(palm) * t0 - std::cos(palm) * n0);
     Vector3 tip = door.hinge() + cabinet.radius * t + (config.tip_radius + back) * n;
     tip.z() = cabinet.latch.z();
     T.translation() = tip - T.linear() * tip3;
@@ -581,6 +582,7 @@ inline Placement dexterous_latch(const DoorRigConfig& config,
   const Vector3 n0 = -into0;
   const Vector3 across = into0.cross(Vector3::UnitZ());
   const Vector3 t0 = cabinet.hinge_left ? across : Vector3(-across);
+  const double swing = cabinet.opens_away ? -1.0 : 1.0;  // as Cabinet turns the door
   // Wrist centres along the path relative to the latch point (they do not depend on it).
   std::vector<Vector3> rel;
   const auto palm_at = [&](const Vector3& tip, const Vector3& into) {
@@ -595,11 +597,11 @@ inline Placement dexterous_latch(const DoorRigConfig& config,
   const int n_arc = 46;
   for (int k = 0; k < n_arc; ++k) {
     const double th = open_angle * k / (n_arc - 1);
-    const Vector3 t = std::cos(th) * t0 + std::sin(th) * n0;
-    const Vector3 n = std::cos(th) * n0 - std::sin(th) * t0;
+    const Vector3 t = std::cos(th) * t0 + swing * std::sin(th) * n0;
+    const Vector3 n = std::cos(th) * n0 - swing * std::sin(th) * t0;
     const Vector3 tip = -cabinet.radius * t0 + cabinet.radius * t + config.tip_radius * n;
     const double palm = path.palm_angle(th);
-    rel.push_back(palm_at(tip, std::sin(palm) * t0 - std::cos(palm) * n0));
+    rel.push_back(palm_at(tip, swing * std::sin(palm) * t0 - std::cos(palm) * n0));
   }
   std::vector<Placement> candidates;
   for (int i = 0; i <= 120; ++i) {
@@ -609,7 +611,7 @@ inline Placement dexterous_latch(const DoorRigConfig& config,
       Vector3 d = shoulder - (L - cabinet.radius * t0);
       d.z() = 0.0;
       const double u = d.dot(t0);
-      const double v = d.dot(n0);
+      const double v = swing * d.dot(n0);  // toward the side the door swings to
       const double phi = std::atan2(v, u);
       const double rho = std::hypot(u, v);
       double gap = 0.0;
