@@ -63,6 +63,29 @@ struct CabinetParams {
   double door_above = 0.25;                   ///< door face above the latch [m]
 };
 
+/// \brief +1 for a door that opens toward the robot (along the closed face's outward normal),
+/// -1 for one that opens away from it (`CabinetParams::opens_away`).
+[[nodiscard]] inline double swing_sign(const CabinetParams& p) noexcept {
+  return p.opens_away ? -1.0 : 1.0;
+}
+
+/// \brief Unit direction from the hinge toward the latch of a door open by `angle` [rad], from
+/// its closed direction `t0`, the closed face's outward normal `n0` and `swing_sign`.
+[[nodiscard]] inline Vector3 door_along(const Vector3& t0,
+                                        const Vector3& n0,
+                                        double swing,
+                                        double angle) noexcept {
+  return std::cos(angle) * t0 + swing * std::sin(angle) * n0;
+}
+
+/// \brief Outward face normal of that door (see `door_along`).
+[[nodiscard]] inline Vector3 door_normal(const Vector3& t0,
+                                         const Vector3& n0,
+                                         double swing,
+                                         double angle) noexcept {
+  return std::cos(angle) * n0 - swing * std::sin(angle) * t0;
+}
+
 /// \brief Draws a cabinet for the Monte Carlo: radius 0.3-0.6 m, either hinge side, latch
 /// height 0.6-0.75 m, 0.95-1.05 m ahead and 0.38-0.48 m left of the base (a default; the demo
 /// parks the base per door instead, `random_cabinet_in_reach` in door_rig.hpp), face yaw ±5°, latch
@@ -92,7 +115,7 @@ class Cabinet {
     t0_ = p.hinge_left ? across : Vector3(-across);
     hinge_ = p.latch - p.radius * t0_;
     hinge_.z() = 0.0;
-    swing_ = p.opens_away ? -1.0 : 1.0;
+    swing_ = swing_sign(p);
   }
 
   /// \brief The description.
@@ -217,13 +240,9 @@ class Cabinet {
   }
 
  private:
-  [[nodiscard]] Vector3 t() const noexcept {
-    return std::cos(theta_) * t0_ + swing_ * std::sin(theta_) * n0_;
-  }
+  [[nodiscard]] Vector3 t() const noexcept { return door_along(t0_, n0_, swing_, theta_); }
 
-  [[nodiscard]] Vector3 n() const noexcept {
-    return std::cos(theta_) * n0_ - swing_ * std::sin(theta_) * t0_;
-  }
+  [[nodiscard]] Vector3 n() const noexcept { return door_normal(t0_, n0_, swing_, theta_); }
 
   CabinetParams p_;
   Vector3 into0_;

@@ -508,13 +508,12 @@ inline bool follows_door_path(const DoorRigConfig& config,
   const Vector3 t0 = door.hinge_to_latch();
   const Vector3 n0 = -into;
   const Vector3 tip3 = DoorRig::fingertips_for(config)[2];
-  const double swing = cabinet.opens_away ? -1.0 : 1.0;  // as Cabinet turns the door
+  const double swing = swing_sign(cabinet);
   const auto pose = [&](double th, double back) {
-    const Vector3 t = std::cos(th) * t0 + swing * std::sin(th) * n0;
-    const Vector3 n = std::cos(th) * n0 - swing * std::sin(th) * t0;
-    const double palm = path.palm_angle(th);
+    const Vector3 t = door_along(t0, n0, swing, th);
+    const Vector3 n = door_normal(t0, n0, swing, th);
     Isometry3 T = Isometry3::Identity();
-    T.linear() = palm_facing(swing * std::sin(palm) * t0 - std::cos(palm) * n0);
+    T.linear() = palm_facing(-door_normal(t0, n0, swing, path.palm_angle(th)));
     Vector3 tip = door.hinge() + cabinet.radius * t + (config.tip_radius + back) * n;
     tip.z() = cabinet.latch.z();
     T.translation() = tip - T.linear() * tip3;
@@ -582,7 +581,7 @@ inline Placement dexterous_latch(const DoorRigConfig& config,
   const Vector3 n0 = -into0;
   const Vector3 across = into0.cross(Vector3::UnitZ());
   const Vector3 t0 = cabinet.hinge_left ? across : Vector3(-across);
-  const double swing = cabinet.opens_away ? -1.0 : 1.0;  // as Cabinet turns the door
+  const double swing = swing_sign(cabinet);
   // Wrist centres along the path relative to the latch point (they do not depend on it).
   std::vector<Vector3> rel;
   const auto palm_at = [&](const Vector3& tip, const Vector3& into) {
@@ -597,11 +596,10 @@ inline Placement dexterous_latch(const DoorRigConfig& config,
   const int n_arc = 46;
   for (int k = 0; k < n_arc; ++k) {
     const double th = open_angle * k / (n_arc - 1);
-    const Vector3 t = std::cos(th) * t0 + swing * std::sin(th) * n0;
-    const Vector3 n = std::cos(th) * n0 - swing * std::sin(th) * t0;
+    const Vector3 t = door_along(t0, n0, swing, th);
+    const Vector3 n = door_normal(t0, n0, swing, th);
     const Vector3 tip = -cabinet.radius * t0 + cabinet.radius * t + config.tip_radius * n;
-    const double palm = path.palm_angle(th);
-    rel.push_back(palm_at(tip, swing * std::sin(palm) * t0 - std::cos(palm) * n0));
+    rel.push_back(palm_at(tip, -door_normal(t0, n0, swing, path.palm_angle(th))));
   }
   std::vector<Placement> candidates;
   for (int i = 0; i <= 120; ++i) {
