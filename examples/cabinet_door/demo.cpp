@@ -37,6 +37,9 @@ TrialResult run_trial(const TrialOptions& options) {
   rig_config.centring_gain = options.centring_gain;
   sim::CabinetParams door = sim::random_cabinet(rng);
   door.opens_away = options.push_doors;
+  if (options.knob_latches) {
+    sim::make_knob(door, rng);
+  }
   // Planning, before the task runs: the path the task takes (the pull ends near 25 deg on these
   // doors, where the hinge fit's sd passes hinge_sd_limit; step 5 then turns the palm by a
   // fraction of the door's turn), and for each palm turn the placement; the plan keeps the turn
@@ -45,6 +48,10 @@ TrialResult run_trial(const TrialOptions& options) {
   sim::DoorPath path;
   path.open_angle = task_defaults.open_angle;
   path.ajar_angle = fs::units::from_deg(25.0);
+  if (door.knob) {  // the knob's lever is turned to its end stop: the hand turns about its axis
+    path.palm_roll = std::copysign(door.knob_max_turn, sim::knob_axis_right(door));
+    path.roll_rise = std::abs(door.knob_offset) * std::sin(door.knob_max_turn);
+  }
   constexpr std::array<double, 3> turns{0.5, 0.75, 1.0};
   const sim::DoorPlan plan = sim::plan_door(rig_config, door, path, turns);
   const sim::Placement& placement = plan.placement;
@@ -92,135 +99,151 @@ TrialResult run_trial(const TrialOptions& options) {
   vision.latch = r.vision.latch;
   vision.into_face = r.vision.into_face;
   vision.position_error = options.vision_position;
-  auto made = fs::DoorOpening<sim::DoorArm>::make(wrist, config, vision);
-  if (!made) {
-    r.stop_step = "setup";
-    r.reason = made.error().message;
-    return r;
-  }
-  auto& task = *made;
+  // The task with the cabinet's latch policy; the rest of the trial is the same for both.
+  const auto drive = [&]<fs::DoorLatch Latch>(const Latch& latch) {
+    auto made = fs::DoorOpening<sim::DoorArm, Latch>::make(wrist, config, vision, latch);
+    if (!made) {
+      r.stop_step = "setup";
+      r.reason = made.error().message;
+      return;
+    }
+    auto& task = *made;
 
-  fs::ChainState<sim::DoorArm> state(rig.chain());
-  const fs::Payload payload{};
-  const double dt = rig_config.cycle_period;
-  // Bias from the start pose (no contact): the mean of reading - model over 100 samples.
-  fs::Vector6 bias = fs::Vector6::Zero();
-  fs::Vector6 tare_sum = fs::Vector6::Zero();
-  int tare_n = 0;
-  double t = 0.0;
-  for (int i = 0; i < 100; ++i, t += dt) {
-    const auto s = rig.touch_and_sense(cabinet, t);
-    (void)state.update(rig.measured_q());
-    bias += (s.value - wrist.internal(state, payload)) / 100.0;
-  }
-  fs::Isometry3 command = rig.T_world_ee();
-  fs::DoorStatus status;
-  bool hooked_seen = false;
-  int prev_step = 0;
-  bool pull_captured = false;
-  fs::Vector3 palm_open = fs::Vector3::UnitX();  // palm normal at step 5's start (true)
-  double door_open = 0.0;                        // door angle there (true) [rad]
-  sim::WrenchLink link(options.faults, options.pushes, rig.wrist().range());
-  for (; t < options.max_time; t += dt) {
-    rig.follow(command);
-    const auto arrived = link.receive(rig.touch_and_sense(cabinet, t), t);
-    if (!arrived) {
-      continue;  // no sample this cycle, the watchdog not yet out: the command holds
+    fs::ChainState<sim::DoorArm> state(rig.chain());
+    const fs::Payload payload{};
+    const double dt = rig_config.cycle_period;
+    // Bias from the start pose (no contact): the mean of reading - model over 100 samples.
+    fs::Vector6 bias = fs::Vector6::Zero();
+    fs::Vector6 tare_sum = fs::Vector6::Zero();
+    int tare_n = 0;
+    double t = 0.0;
+    for (int i = 0; i < 100; ++i, t += dt) {
+      const auto s = rig.touch_and_sense(cabinet, t);
+      (void)state.update(rig.measured_q());
+      bias += (s.value - wrist.internal(state, payload)) / 100.0;
     }
-    const auto& sample = *arrived;
-    (void)state.update(rig.measured_q());
-    const auto iso = fs::isolate(wrist, state, sample, payload, bias);
-    const auto out = task.step(iso, state, t);
-    status = out.status;
-    command = out.T_world_ee;
-    rig.curl_pair(out.curl_pair);
-    const int k = static_cast<int>(status.step);
-    const double true_force = rig.contact().force.norm();
-    r.max_true_force = std::max(r.max_true_force, true_force);
-    r.max_true_force_step[static_cast<std::size_t>(k)] =
-        std::max(r.max_true_force_step[static_cast<std::size_t>(k)], true_force);
-    if (cabinet.hooked() && !hooked_seen && k == static_cast<int>(fs::DoorStep::pull_ajar)) {
-      hooked_seen = true;
-    }
-    if (k == static_cast<int>(fs::DoorStep::pull_ajar) && prev_step != k) {
-      const auto tips = rig.tips_world();
-      r.true_radius = (Eigen::Vector2d(tips[2].x(), tips[2].y()) - r.true_hinge).norm();
-    }
-    if (k == static_cast<int>(fs::DoorStep::open) && !pull_captured) {
-      pull_captured = true;
-      r.pull_angle = status.findings.angle;
-      r.pull_points = task.arc().size();
-      r.hinge_error_pull =
-          status.findings.hinge_found ? centre_error(status.findings.hinge, r.true_hinge) : nan;
-      const auto arc = task.arc();
-      const auto hyper = fs::fit_circle(arc, fs::CircleMethod::hyper);
-      r.hyper_error_pull = hyper ? centre_error(hyper->centre, r.true_hinge) : inf;
-      r.pull_hinge = status.findings.hinge;
-      r.pull_radius = status.findings.radius;
-      if (hyper) {
-        r.hyper_hinge = hyper->centre;
-        r.hyper_radius = hyper->radius;
+    fs::Isometry3 command = rig.T_world_ee();
+    fs::DoorStatus status;
+    bool hooked_seen = false;
+    int prev_step = 0;
+    bool pull_captured = false;
+    fs::Vector3 palm_open = fs::Vector3::UnitX();  // palm normal at step 5's start (true)
+    double door_open = 0.0;                        // door angle there (true) [rad]
+    sim::WrenchLink link(options.faults, options.pushes, rig.wrist().range());
+    for (; t < options.max_time; t += dt) {
+      rig.follow(command);
+      const auto arrived = link.receive(rig.touch_and_sense(cabinet, t), t);
+      if (!arrived) {
+        continue;  // no sample this cycle, the watchdog not yet out: the command holds
       }
-      palm_open = rig.T_world_ee().linear().col(2);
-      door_open = cabinet.angle();
-    }
-    if (k == static_cast<int>(fs::DoorStep::open)) {
-      if (rig.pair_inner() == rig_config.curled_inner) {  // curled: the palm may lag the door
-        const auto& tip_force = rig.tip_forces();
-        r.open_pair_force = std::max({r.open_pair_force, tip_force[0].norm(), tip_force[1].norm()});
+      const auto& sample = *arrived;
+      (void)state.update(rig.measured_q());
+      const auto iso = fs::isolate(wrist, state, sample, payload, bias);
+      const auto out = task.step(iso, state, t);
+      status = out.status;
+      command = out.T_world_ee;
+      rig.curl_pair(out.curl_pair);
+      const int k = static_cast<int>(status.step);
+      const double true_force = rig.contact().force.norm();
+      if (k == static_cast<int>(fs::DoorStep::lift_latch)) {
+        r.true_latch_turn = std::max(r.true_latch_turn, cabinet.turn());
       }
-      const fs::Vector3 z = rig.T_world_ee().linear().col(2);
-      r.open_palm_turn = std::abs(std::atan2(palm_open.cross(z).z(), palm_open.dot(z)));
-      r.open_door_turn = cabinet.angle() - door_open;
-    }
-    prev_step = k;
-    if (options.log) {
-      r.log.push_back({t, k, status.force, true_force, cabinet.angle(),
-                       rig.T_world_ee().translation(), command.translation()});
-    }
-    if (status.tare_request) {
-      tare_sum += sample.value - wrist.internal(state, payload);
-      if (++tare_n == 100) {
-        bias = tare_sum / 100.0;
-        task.tare_done();
+      r.max_true_force = std::max(r.max_true_force, true_force);
+      r.max_true_force_step[static_cast<std::size_t>(k)] =
+          std::max(r.max_true_force_step[static_cast<std::size_t>(k)], true_force);
+      if (cabinet.hooked() && !hooked_seen && k == static_cast<int>(fs::DoorStep::pull_ajar)) {
+        hooked_seen = true;
+      }
+      if (k == static_cast<int>(fs::DoorStep::pull_ajar) && prev_step != k) {
+        const auto tips = rig.tips_world();
+        r.true_radius = (Eigen::Vector2d(tips[2].x(), tips[2].y()) - r.true_hinge).norm();
+      }
+      if (k == static_cast<int>(fs::DoorStep::open) && !pull_captured) {
+        pull_captured = true;
+        r.pull_angle = status.findings.angle;
+        r.pull_points = task.arc().size();
+        r.hinge_error_pull =
+            status.findings.hinge_found ? centre_error(status.findings.hinge, r.true_hinge) : nan;
+        const auto arc = task.arc();
+        const auto hyper = fs::fit_circle(arc, fs::CircleMethod::hyper);
+        r.hyper_error_pull = hyper ? centre_error(hyper->centre, r.true_hinge) : inf;
+        r.pull_hinge = status.findings.hinge;
+        r.pull_radius = status.findings.radius;
+        if (hyper) {
+          r.hyper_hinge = hyper->centre;
+          r.hyper_radius = hyper->radius;
+        }
+        palm_open = rig.T_world_ee().linear().col(2);
+        door_open = cabinet.angle();
+      }
+      if (k == static_cast<int>(fs::DoorStep::open)) {
+        if (rig.pair_inner() == rig_config.curled_inner) {  // curled: the palm may lag the door
+          const auto& tip_force = rig.tip_forces();
+          r.open_pair_force =
+              std::max({r.open_pair_force, tip_force[0].norm(), tip_force[1].norm()});
+        }
+        const fs::Vector3 z = rig.T_world_ee().linear().col(2);
+        r.open_palm_turn = std::abs(std::atan2(palm_open.cross(z).z(), palm_open.dot(z)));
+        r.open_door_turn = cabinet.angle() - door_open;
+      }
+      prev_step = k;
+      if (options.log) {
+        r.log.push_back({t, k, status.force, true_force, cabinet.angle(),
+                         rig.T_world_ee().translation(), command.translation()});
+      }
+      if (status.tare_request) {
+        tare_sum += sample.value - wrist.internal(state, payload);
+        if (++tare_n == 100) {
+          bias = tare_sum / 100.0;
+          task.tare_done();
+        }
+      }
+      if (status.stopped || status.done) {
+        break;
+      }
+      if (task.fit_due()) {
+        (void)task.refit();
       }
     }
-    if (status.stopped || status.done) {
-      break;
-    }
-    if (task.fit_due()) {
+    // One last fit on the whole arc for the findings.
+    if (task.arc().size() >= 6) {
       (void)task.refit();
+      status.findings = task.status().findings;
     }
-  }
-  // One last fit on the whole arc for the findings.
-  if (task.arc().size() >= 6) {
-    (void)task.refit();
-    status.findings = task.status().findings;
-  }
-  r.status = status;
-  r.sim_time = t;
-  r.steps_reached = static_cast<int>(status.step) + 1;
-  r.success = status.done && !status.stopped;
-  if (!r.success) {
-    r.stop_step = fs::to_string(status.step);
-    r.reason = status.stopped ? status.reason : "simulated time limit reached";
-    if (status.stopped && !link.cause().empty()) {
-      r.reason += " (" + link.cause() + ")";
+    r.status = status;
+    r.sim_time = t;
+    r.steps_reached = static_cast<int>(status.step) + 1;
+    r.success = status.done && !status.stopped;
+    if (!r.success) {
+      r.stop_step = fs::to_string(status.step);
+      r.reason = status.stopped ? status.reason : "simulated time limit reached";
+      if (status.stopped && !link.cause().empty()) {
+        r.reason += " (" + link.cause() + ")";
+      }
     }
+    const auto& f = status.findings;
+    const fs::Vector3 into_true = cabinet.into_face();
+    r.plane_angle_error =
+        f.plane_found ? std::acos(std::clamp(f.plane_normal.dot(into_true), -1.0, 1.0)) : nan;
+    r.latch_error = f.latch_found ? (f.latch_point - r.cabinet.latch).norm() : nan;
+    r.hinge_error = f.hinge_found ? centre_error(f.hinge, r.true_hinge) : nan;
+    r.radius_error = f.hinge_found ? f.radius - r.true_radius : nan;
+    r.side_correct = f.hinge_found && ((f.side == fs::HingeSide::left) == r.cabinet.hinge_left);
+    r.door_angle = cabinet.angle();
+    for (std::size_t k = 0; k < fs::door_step_count; ++k) {
+      r.overshoot = std::max(r.overshoot, status.max_force[k] - config.force_limit[k]);
+    }
+    r.arc.assign(task.arc().begin(), task.arc().end());
+  };
+  if (r.cabinet.knob) {
+    // The knob's axis beside the lever's end as the operator sees it (8 cm toward the hinge or
+    // away from it), in the task's terms: positive to the robot's right.
+    fs::TurnKnob knob;
+    knob.axis_offset = sim::knob_axis_right(r.cabinet);
+    drive(knob);
+  } else {
+    drive(fs::LiftRelease{});
   }
-  const auto& f = status.findings;
-  const fs::Vector3 into_true = cabinet.into_face();
-  r.plane_angle_error =
-      f.plane_found ? std::acos(std::clamp(f.plane_normal.dot(into_true), -1.0, 1.0)) : nan;
-  r.latch_error = f.latch_found ? (f.latch_point - r.cabinet.latch).norm() : nan;
-  r.hinge_error = f.hinge_found ? centre_error(f.hinge, r.true_hinge) : nan;
-  r.radius_error = f.hinge_found ? f.radius - r.true_radius : nan;
-  r.side_correct = f.hinge_found && ((f.side == fs::HingeSide::left) == r.cabinet.hinge_left);
-  r.door_angle = cabinet.angle();
-  for (std::size_t k = 0; k < fs::door_step_count; ++k) {
-    r.overshoot = std::max(r.overshoot, status.max_force[k] - config.force_limit[k]);
-  }
-  r.arc.assign(task.arc().begin(), task.arc().end());
   return r;
 }
 

@@ -31,6 +31,8 @@ struct TrialOptions {
   /// Parkings tried: the base is parked again while the start pose is out of the arm's reach
   int max_parkings = 3;
   bool push_doors = false;  ///< the doors swing away from the robot (the push policy opens them)
+  /// The latches are knobs turned by a lever (`sim::make_knob`; the `TurnKnob` policy)
+  bool knob_latches = false;
   std::vector<forcesense::sim::Fault> faults;  ///< injected on the F/T samples (wrench_faults.hpp)
   std::vector<forcesense::sim::Push> pushes;   ///< true contact pushes on the hand
 };
@@ -59,6 +61,7 @@ struct TrialResult {
   int steps_reached = 0;           ///< 1..5
   double plane_angle_error = 0.0;  ///< |found face direction - true| [rad]
   double latch_error = 0.0;        ///< |found latch point - true| [m] (NaN if not found)
+  double true_latch_turn = 0.0;    ///< the knob's largest turn in step 3 (true; 0: no knob) [rad]
   Eigen::Vector2d true_hinge = Eigen::Vector2d::Zero();  ///< [m]
   double true_radius = 0.0;       ///< fixed fingertip's distance from the hinge at the hook [m]
   double hinge_error = 0.0;       ///< prior fit centre error [m] (NaN if none)

@@ -19,8 +19,8 @@ namespace fs = forcesense;
 using rrc_demo::JsonWriter;
 
 constexpr const char* usage =
-    "usage: cabinet_door [--seed N] [--trials N] [--push] [--faults] [--json] [--csv DIR]\n"
-    "                    [--plot DIR] [--help]\n"
+    "usage: cabinet_door [--seed N] [--trials N] [--push] [--knob] [--faults] [--json]\n"
+    "                    [--csv DIR] [--plot DIR] [--help]\n"
     "\n"
     "Opens a simulated cabinet door with the thesis' five steps (vision estimate, touch and\n"
     "align, lift the latch, pull ajar fitting the hinge, open to 90 deg) on a simulated Schunk\n"
@@ -34,6 +34,8 @@ constexpr const char* usage =
     "              seed reruns it alone with --seed\n"
     "  --push      doors that swing away from the robot, opened with the push policy (step 4\n"
     "              pushes into the face, step 5 follows the arc inward)\n"
+    "  --knob      latches that are knobs turned by a lever (axis 8 cm from the lever's end),\n"
+    "              released with the turn-a-knob policy (step 3 follows the lever's arc)\n"
     "  --faults    fault mode: each fault kind (dropout, NaN, spike, stuck, saturation, bias\n"
     "              drift, late samples) injected on the F/T samples of cabinet --seed, alone\n"
     "              and with a 30 N push during it; prints each stop and its reason\n"
@@ -99,9 +101,11 @@ void step_json(JsonWriter& j, const door_demo::TrialResult& r) {
         for (int i = 0; i < 3; ++i) {
           j.value(r.cabinet.latch(i));
         }
-        j.end_array().key("latch_force_n").value(r.cabinet.latch_force).end_object();
+        j.end_array().key("latch_force_n").value(r.cabinet.latch_force);
+        j.key("knob").value(r.cabinet.knob).key("turn_rad").value(r.true_latch_turn).end_object();
         j.key("latch_found").value(f.latch_found);
         j.key("latch_error_m").value(r.latch_error);
+        j.key("turn_rad").value(f.latch_turn);
         break;
       case fs::DoorStep::pull_ajar:
         j.key("hinge_m").begin_array().value(r.true_hinge.x()).value(r.true_hinge.y()).end_array();
@@ -209,6 +213,11 @@ void text_report(const door_demo::TrialResult& r) {
   }
   std::printf("  door plane: angle error %.3f deg\n", fs::units::to_deg(r.plane_angle_error));
   std::printf("  latch point: error %.1f mm\n", 1e3 * r.latch_error);
+  if (r.cabinet.knob) {
+    std::printf("  knob: turned %.1f deg, truth %.1f deg (it releases at %.1f deg)\n",
+                fs::units::to_deg(f.latch_turn), fs::units::to_deg(r.true_latch_turn),
+                fs::units::to_deg(r.cabinet.knob_release));
+  }
   std::printf(
       "  hinge: (%.4f, %.4f) m, truth (%.4f, %.4f); error %.1f mm (sd %.1f mm); radius %.4f m, "
       "truth %.4f; side %s (%s)\n",
@@ -326,6 +335,7 @@ int main(int argc, char** argv) {
   bool json = false;
   bool faults = false;
   bool push = false;
+  bool knob = false;
   std::string csv_dir;
   std::string plot_dir;
   for (int i = 1; i < argc; ++i) {
@@ -354,6 +364,8 @@ int main(int argc, char** argv) {
       json = true;
     } else if (a == "--push") {
       push = true;
+    } else if (a == "--knob") {
+      knob = true;
     } else if (a == "--faults") {
       faults = true;
     } else if (a == "--csv") {
@@ -420,6 +432,7 @@ int main(int argc, char** argv) {
   const bool tty = isatty(fileno(stderr)) != 0;
   door_demo::TrialOptions options;
   options.push_doors = push;
+  options.knob_latches = knob;
   if (trials > 0) {
     const auto mc = door_demo::run_monte_carlo(
         seed, static_cast<int>(trials), options, [tty](int done, int total) {

@@ -3,3 +3,4 @@
 #pragma once
 
 #include <forcesense/tasks/door_opening.hpp>
+#include <forcesense/tasks/latch.hpp>

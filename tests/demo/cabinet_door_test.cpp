@@ -135,6 +135,36 @@ TEST_CASE("doors that swing away from the robot open to 90 deg with the push pol
   CHECK(opened == n);  // seeds 301-320: all 20 open
 }
 
+TEST_CASE("knobs turned by a lever open to 90 deg with the turn-a-knob policy",
+          "[demo][cabinet][knob]") {
+  door_demo::TrialOptions o;
+  o.knob_latches = true;
+  const int n = forcesense::test::trials(10, 4);
+  const auto mc = door_demo::run_monte_carlo(11, n, o, nullptr);
+  REQUIRE(mc.trials == n);
+  int opened = 0;
+  for (const auto& r : mc.results) {
+    INFO("seed " << r.seed << ": " << r.stop_step << ", " << r.reason);
+    REQUIRE(r.cabinet.knob);
+    if (!r.success) {
+      CHECK_FALSE(r.reason.empty());
+      continue;
+    }
+    ++opened;
+    CHECK_THAT(r.door_angle,
+               WithinAbs(forcesense::units::from_deg(90.0), forcesense::units::from_deg(1.0)));
+    // The knob was turned past its release, and the task's turn reads it within the ratio that
+    // the finger's landing off the lever's end gives (2 cm on the 8 cm lever: 0.75-1.33).
+    CHECK(r.true_latch_turn >= r.cabinet.knob_release);
+    CHECK(r.status.findings.latch_turn > 0.7 * r.true_latch_turn);
+    CHECK(r.status.findings.latch_turn < 1.4 * r.true_latch_turn);
+    CHECK(r.side_correct);
+    CHECK(r.hinge_error < 0.005);
+    CHECK(r.max_true_force < forcesense::units::from_lbf(4.0));
+  }
+  CHECK(opened == n);  // seeds 11-20: all 10 open
+}
+
 TEST_CASE("the same seed gives the same trial", "[demo][cabinet]") {
   door_demo::TrialOptions o;
   o.seed = 103;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <type_traits>
 
 #include <Eigen/Core>
 
@@ -19,10 +20,14 @@ namespace fs = forcesense;
 namespace sim = forcesense::sim;
 namespace ft = forcesense::test;
 
-TEST_CASE("the door-opening task allocates nothing per cycle", "[realtime][tasks]") {
-  // Setup (may allocate).
+TEMPLATE_TEST_CASE("the door-opening task allocates nothing per cycle",
+                   "[realtime][tasks]",
+                   fs::LiftRelease,
+                   fs::TurnKnob) {
+  // Setup (may allocate): a knob for the knob policy, its axis 8 cm right of the lever's end.
   sim::CabinetParams params;
   params.latch = fs::Vector3(1.0, 0.43, 0.68);
+  params.knob = std::is_same_v<TestType, fs::TurnKnob>;
   sim::Cabinet cabinet(params);
   fs::Isometry3 start = fs::Isometry3::Identity();
   start.linear().col(2) = fs::Vector3::UnitX();
@@ -37,7 +42,7 @@ TEST_CASE("the door-opening task allocates nothing per cycle", "[realtime][tasks
   fs::DoorVision vision;
   vision.latch = params.latch;
   vision.into_face = cabinet.into_face();
-  auto task = fs::DoorOpening<sim::DoorArm>::make(rig->wrist(), config, vision);
+  auto task = fs::DoorOpening<sim::DoorArm, TestType>::make(rig->wrist(), config, vision);
   REQUIRE(task.has_value());
   fs::ChainState<sim::DoorArm> state(rig->chain());
   fs::Isometry3 command = rig->T_world_ee();
@@ -75,7 +80,7 @@ TEST_CASE("the door-opening task allocates nothing per cycle", "[realtime][tasks
     }
   }
   CHECK(allocations == 0);
-  CHECK(steps_seen >= 3);  // vision, touch and the latch at least
+  CHECK(steps_seen >= 4);  // vision, touch, the latch and the pull at least
   // The stop path: a NaN wrench.
   fs::Isolated<fs::Vector6> bad;
   Eigen::internal::set_is_malloc_allowed(false);

@@ -97,6 +97,64 @@ TEST_CASE("the door stays latched until the release is lifted by its force, then
   CHECK(pull <= p.hinge_friction * 1.05);
 }
 
+TEST_CASE(
+    "a knob turns when its lever's end is pushed past the breakaway torque, then frees the door",
+    "[sim][cabinet][knob]") {
+  sim::CabinetParams p;
+  p.knob = true;
+  p.knob_offset = GENERATE(0.08, -0.08);  // the axis away from the hinge, or toward it
+  p.latch_force = fs::units::from_lbf(1.5);
+  sim::Cabinet cab(p);
+  const fs::Vector3 into = cab.into_face();
+  const fs::Vector3 t0 = cab.hinge_to_latch();
+  const fs::Vector3 up = fs::Vector3::UnitZ();
+  const fs::Vector3 axis = p.latch + p.knob_offset * t0;  // the underside line passes through it
+  const fs::Vector3 toward_axis = p.knob_offset > 0.0 ? t0 : fs::Vector3(-t0);
+  // Fixed fingertip 2 cm in from the lever's end, touching its underside, 1.5 cm off the face.
+  fs::Vector3 tip = p.latch + 0.02 * toward_axis - 0.015 * into - tip_r * up;
+  std::array<fs::Vector3, 3> f;
+  cab.step(only_tip3(tip), tip_r, f);
+  REQUIRE(cab.hooked());
+  const double arm = std::abs(p.knob_offset) - 0.02;  // the push's lever arm at rest [m]
+  const double breakaway = p.latch_force * std::abs(p.knob_offset);  // [N·m]
+  // Below the breakaway torque the knob stays and the lever pushes straight down.
+  const double dz = 0.5 * breakaway / arm / p.tab_stiffness;
+  tip.z() += dz;
+  cab.step(only_tip3(tip), tip_r, f);
+  CHECK(cab.turn() == 0.0);
+  CHECK_THAT(-f[2].z(), WithinRel(p.tab_stiffness * dz, 1e-9));
+  CHECK_THAT(f[2].dot(t0), WithinAbs(0.0, 1e-12));
+  // Beyond it the knob turns to where the push's torque about the axis is the breakaway torque
+  // plus the spring's, and the push is along the lever's normal, tilted from vertical by the turn.
+  tip.z() += 0.002;
+  cab.step(only_tip3(tip), tip_r, f);
+  const double turn = cab.turn();
+  REQUIRE(turn > 0.0);
+  REQUIRE(turn < p.knob_max_turn);
+  const fs::Vector3 lever = std::cos(turn) * (-toward_axis) + std::sin(turn) * up;  // axis to end
+  const double reach = (tip - axis).dot(lever);
+  // The hook's lip holds the tip where it met the lever: its spring acts along the lever and
+  // puts no torque on the knob; the rest is the lever's push.
+  CHECK(std::abs(f[2].dot(lever)) < p.grip_stiffness * 0.001);
+  const fs::Vector3 push = f[2] - f[2].dot(lever) * lever;
+  CHECK_THAT(push.norm() * reach, WithinRel(breakaway + p.knob_spring * turn, 1e-6));
+  CHECK_THAT(std::atan2(std::abs(push.dot(t0)), -push.z()), WithinAbs(turn, 1e-9));
+  CHECK(push.dot(toward_axis) < 0.0);  // away from the axis: the lever's end rises on its arc
+  CHECK_FALSE(cab.released());
+  // Pull 5 mm away and push the lever past its release turn: the door turns; the end stop holds.
+  tip -= 0.005 * into;
+  tip.z() += 0.004;
+  for (int i = 0; i < 50; ++i) {
+    cab.step(only_tip3(tip), tip_r, f);
+  }
+  CHECK(cab.turn() >= p.knob_release);
+  CHECK(cab.released());
+  CHECK(cab.angle() > 0.0);
+  tip.z() += 0.005;  // the end rises about 10 mm at the stop; the tip is 11.5 mm up now
+  cab.step(only_tip3(tip), tip_r, f);
+  CHECK(cab.turn() == p.knob_max_turn);
+}
+
 TEST_CASE("a push on the face opens a push door away from the robot and holds a pull door shut",
           "[sim][cabinet]") {
   for (const bool away : {true, false}) {

@@ -26,11 +26,11 @@
 /// is final: the command holds the measured pose and the status names the reason.
 ///
 /// The door policy (`DoorConfig::swing`) says which way the door opens: a pull door is pulled by
-/// the handle, a push door pushed by the face; the latch policy (`Latch`) how step 3 frees it.
-/// Step 5 keeps the fixed finger on the handle to 90° (the thesis reaches behind the door
-/// instead). With `DoorConfig::open_turn` < 1 the palm turns less than the door, so the wrist
-/// sweeps less of the arm's reach; fingers 1 and 2 are curled first so that they stay off the
-/// face.
+/// the handle, a push door pushed by the face; the latch policy (`Latch`, tasks/latch.hpp: lift a
+/// release, turn a knob) how step 3 frees it and what force steps 4 and 5 keep on it. Step 5 keeps
+/// the fixed finger on the handle to 90° (the thesis reaches behind the door instead). With
+/// `DoorConfig::open_turn` < 1 the palm turns less than the door, so the wrist sweeps less of the
+/// arm's reach; fingers 1 and 2 are curled first so that they stay off the face.
 ///
 /// \code
 ///   auto task = forcesense::DoorOpening<Arm>::make(wrist, config, vision);   // setup
@@ -66,6 +66,7 @@
 #include <forcesense/safety/threshold.hpp>
 #include <forcesense/safety/verdict.hpp>
 #include <forcesense/sensors/six_axis.hpp>
+#include <forcesense/tasks/latch.hpp>
 #include <forcesense/world/fit/circle_prior.hpp>
 
 namespace forcesense {
@@ -112,25 +113,6 @@ struct DoorVision {
   Vector3 latch = Vector3::Zero();       ///< latch point (Workpiece origin), world [m]
   Vector3 into_face = Vector3::UnitX();  ///< horizontal direction into the door face, world
   double position_error = 0.02;          ///< bound on the latch point's error [m] (start offset)
-};
-
-/// \brief Latch policy "lift a release under the latch" (the thesis' latch): slide up the face
-/// until the release is felt as a vertical force, then keep lifting it.
-///
-/// Invariant (checked by `DoorOpening::make`): forces > 0, `contact_force < lift_force`,
-/// travel and time > 0.
-struct LiftRelease {
-  double contact_force = units::from_lbf(1.0);  ///< vertical force that means "on the latch" [N]
-  double lift_force = units::from_lbf(3.0);     ///< lifting force kept on the release [N]
-  double hold_time = 0.5;  ///< time the lifting force is held before pulling [s]
-  double hold_tolerance = units::from_lbf(0.4);  ///< |force - lift_force| counted as held [N]
-  double max_travel = 0.09;   ///< slide travel after which the latch counts as not found [m]
-  double slide_speed = 0.01;  ///< speed up the face [m/s]
-  /// Lifting force kept once the door is ajar past `release_angle` (the catch is cleared), the
-  /// angle measured about a hinge fit whose centre sd is within `DoorConfig::hinge_sd_limit`: an
-  /// early fit on a short arc can read the door as open while the catch still holds it [N]
-  double ajar_force = units::from_lbf(1.0);
-  double release_angle = units::from_deg(3.0);  ///< see `ajar_force` [rad]
 };
 
 /// \brief Settings of the procedure. Numbers from thesis/cabinet_demo.md where it gives them.
@@ -204,8 +186,9 @@ struct DoorFindings {
   Vector3 plane_normal = Vector3::UnitX();  ///< horizontal unit normal into the face
   Vector3 face_x = Vector3::UnitY();  ///< horizontal unit direction along the face (Workpiece x)
   bool latch_found = false;           ///< step 3 met the latch
-  Vector3 latch_point = Vector3::Zero();            ///< where the fingertip met the release [m]
-  bool hinge_found = false;                         ///< a hinge fit is held
+  Vector3 latch_point = Vector3::Zero();  ///< where the fingertip met the latch [m]
+  double latch_turn = 0.0;   ///< the latch's turn in step 3 (`TurnKnob`; 0 for `LiftRelease`) [rad]
+  bool hinge_found = false;  ///< a hinge fit is held
   Eigen::Vector2d hinge = Eigen::Vector2d::Zero();  ///< hinge axis position (x, y) [m]
   double radius = 0.0;                              ///< fitted radius of the grasp point's arc [m]
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  ///< of (hinge x, hinge y, radius) [m²]
@@ -245,8 +228,8 @@ struct DoorOutput {
 /// Invariants: the configuration passed `make()`; the arc buffer holds at most `arc_capacity`
 /// points; once `stopped` or `done`, the command holds and nothing changes.
 /// \tparam ChainT a `Chain<Robot>` whose tool frame is the end effector
-/// \tparam Latch  the latch policy (this version: `LiftRelease`)
-template <class ChainT, class Latch = LiftRelease>
+/// \tparam Latch  the latch policy (tasks/latch.hpp: `LiftRelease`, `TurnKnob`)
+template <class ChainT, DoorLatch Latch = LiftRelease>
 class DoorOpening {
  public:
   using Wrist = SixAxisWrist<ChainT>;                ///< the wrist sensor policy
@@ -269,16 +252,14 @@ class DoorOpening {
     const DoorConfig& c = config;
     const auto pos = [](double v) { return std::isfinite(v) && v > 0.0; };
     for (const double v :
-         {c.cycle_period,   c.contact_level,      c.touch_force,       c.normal_force,
-          c.align_gain,     c.align_tolerance,    c.align_time,        c.force_tolerance,
-          c.force_gain,     c.free_speed,         c.free_turn_rate,    c.approach_speed,
-          c.approach_lead,  c.pull_speed,         c.open_speed,        c.start_below,
-          c.start_back,     c.settle_time,        c.max_approach,      c.tracking_limit,
-          c.step_timeout,   c.tip_radius,         c.arc_spacing,       c.direction_sd,
-          c.hinge_sd_limit, c.min_side_sigmas,    c.min_pull_angle,    c.min_pull_distance,
-          c.max_pull_angle, c.open_angle,         latch.contact_force, latch.lift_force,
-          latch.hold_time,  latch.hold_tolerance, latch.max_travel,    latch.slide_speed,
-          latch.ajar_force, latch.release_angle}) {
+         {c.cycle_period,   c.contact_level,   c.touch_force,    c.normal_force,
+          c.align_gain,     c.align_tolerance, c.align_time,     c.force_tolerance,
+          c.force_gain,     c.free_speed,      c.free_turn_rate, c.approach_speed,
+          c.approach_lead,  c.pull_speed,      c.open_speed,     c.start_below,
+          c.start_back,     c.settle_time,     c.max_approach,   c.tracking_limit,
+          c.step_timeout,   c.tip_radius,      c.arc_spacing,    c.direction_sd,
+          c.hinge_sd_limit, c.min_side_sigmas, c.min_pull_angle, c.min_pull_distance,
+          c.max_pull_angle, c.open_angle}) {
       if (!pos(v)) {
         return bad("every limit, gain, speed, distance and time must be finite and > 0");
       }
@@ -297,8 +278,8 @@ class DoorOpening {
           c.open_angle <= std::numbers::pi)) {
       return bad("need min_pull_angle < max_pull_angle < open_angle <= pi");
     }
-    if (!(latch.contact_force < latch.lift_force)) {
-      return bad("the latch contact force must be below the lifting force");
+    if (const char* why = latch.check()) {
+      return bad(why);
     }
     for (const auto& t : c.tips) {
       if (!t.allFinite()) {
@@ -622,14 +603,15 @@ class DoorOpening {
   const char* run_lift(const Isometry3& T_w_ee, double stamp) noexcept {
     const Vector3 z = T_cmd_.linear().col(2);
     regulate(z, -c_.normal_force);
-    const double lift = -f_.z();  // the release pushes the hand down
     if (phase_ == 0) {
-      if (lift > latch_.contact_force) {
+      if (-f_.z() > latch_.contact_force) {  // the latch pushes the hand down
         DoorFindings& f = status_.findings;
         f.latch_point = T_w_ee * c_.tips[2] + c_.tip_radius * Vector3::UnitZ();
         f.latch_found = true;
         phase_ = 1;
-        t_phase_ = stamp;
+        track_ = LatchTrack{};
+        track_.met = f.latch_point;
+        track_.held_since = stamp;
         return nullptr;
       }
       if (T_cmd_.translation().z() - p_start_.z() > latch_.max_travel) {
@@ -638,10 +620,13 @@ class DoorOpening {
       T_cmd_.translation().z() += latch_.slide_speed * c_.cycle_period;
       return nullptr;
     }
-    regulate(Vector3::UnitZ(), -latch_.lift_force);
-    if (std::abs(lift - latch_.lift_force) > latch_.hold_tolerance) {
-      t_phase_ = stamp;
-    } else if (stamp - t_phase_ >= latch_.hold_time) {
+    const LatchAction action = latch_.release(latch_sense(stamp), track_);
+    if (action.failure != nullptr) {
+      return action.failure;
+    }
+    T_cmd_ = action.move * T_cmd_;
+    status_.findings.latch_turn = track_.turn;
+    if (action.released) {
       next_step(DoorStep::pull_ajar, stamp);
       monitor_select();
       pull_dir_ = -away() * into_;
@@ -680,11 +665,28 @@ class DoorOpening {
   /// opens away from it (step 4 moves into the face).
   [[nodiscard]] double away() const noexcept { return c_.swing == DoorSwing::pull ? 1.0 : -1.0; }
 
-  [[nodiscard]] double held_force() const noexcept {
+  /// What the latch policy is told this cycle: the face as step 2 found it, turned in steps 4
+  /// and 5 by the grasp point `p`'s turn about the hinge fit since the arc's first point.
+  [[nodiscard]] LatchSense latch_sense(double stamp, const Vector3* p = nullptr) const noexcept {
     const DoorFindings& f = status_.findings;
-    const bool cleared =
-        f.hinge_found && f.hinge_sd <= c_.hinge_sd_limit && f.angle > latch_.release_angle;
-    return cleared ? latch_.ajar_force : latch_.lift_force;
+    LatchSense s;
+    s.force = f_;
+    s.into = into_;
+    s.along = face_x_;
+    s.stamp = stamp;
+    s.cycle_period = c_.cycle_period;
+    s.force_gain = c_.force_gain;
+    s.angle = f.angle;
+    s.fit_trusted = f.hinge_found && f.hinge_sd <= c_.hinge_sd_limit;
+    if (p != nullptr && f.hinge_found) {
+      const Eigen::Vector2d a = arc_[0] - f.hinge;
+      const Eigen::Vector2d b = Eigen::Vector2d(p->x(), p->y()) - f.hinge;
+      const Eigen::AngleAxisd turned(std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b)),
+                                     Vector3::UnitZ());
+      s.into = turned * into_;
+      s.along = turned * face_x_;
+    }
+    return s;
   }
 
   const char* run_pull(const Isometry3& T_w_ee, double stamp) noexcept {
@@ -732,10 +734,12 @@ class DoorOpening {
                                ? c_.pull_speed * c_.cycle_period
                                : c_.force_gain * (c_.normal_force - push);
     T_cmd_.translation() += advance * pull_dir_;
-    // Follow the arc: null the horizontal force across the pull direction; keep lifting.
+    // Follow the arc: across the pull direction, keep only the latch's force (none for a
+    // release lifted straight up); keep lifting.
     const Vector3 lateral = Vector3::UnitZ().cross(pull_dir_);
-    regulate(lateral, 0.0);
-    regulate(Vector3::UnitZ(), -held_force());
+    const Vector3 hold = latch_.hold(latch_sense(stamp, &p), track_);
+    regulate(lateral, hold.dot(lateral));
+    regulate(Vector3::UnitZ(), hold.z());
     return nullptr;
   }
 
@@ -776,8 +780,9 @@ class DoorOpening {
       status_.done = true;
       return nullptr;
     }
+    const Vector3 hold = latch_.hold(latch_sense(stamp, &p), track_);
     if (phase_ == 0) {  // hold the door (and the lift) while the hand curls fingers 1 and 2
-      regulate(Vector3::UnitZ(), -held_force());
+      regulate(Vector3::UnitZ(), hold.z());
       if (!curl_ || stamp - t_phase_ >= c_.curl_time) {
         phase_ = 1;
         (void)anchor_open(T_cmd_ * c_.tips[2]);
@@ -789,9 +794,9 @@ class DoorOpening {
       // point, so that the command does not jump by the centre's change.
       (void)anchor_open(T_cmd_ * c_.tips[2]);
     }
-    // Radial compliance: the radius follows the radial force (null it).
+    // Radial compliance: the radius follows the radial force (null it, but for the latch's).
     const Vector3 radial(std::cos(open_phi_), std::sin(open_phi_), 0.0);
-    radial_offset_ += c_.force_gain * f_.dot(radial);
+    radial_offset_ += c_.force_gain * (f_.dot(radial) - hold.dot(radial));
     const double dphi = open_sign_ * c_.open_speed * c_.cycle_period / open_radius_;
     open_phi_ += dphi;
     const double r = open_radius_ + radial_offset_;
@@ -800,7 +805,7 @@ class DoorOpening {
     tip.x() = f.hinge.x() + r * std::cos(open_phi_);
     tip.y() = f.hinge.y() + r * std::sin(open_phi_);
     T_cmd_.translation() = tip - T_cmd_.linear() * c_.tips[2];
-    regulate(Vector3::UnitZ(), -held_force());
+    regulate(Vector3::UnitZ(), hold.z());
     return nullptr;
   }
 
@@ -810,6 +815,7 @@ class DoorOpening {
   DoorConfig c_;
   DoorVision vision_;
   Latch latch_;
+  LatchTrack track_{};
   Monitor monitor_;
   DoorStatus status_{};
   bool started_ = false;

@@ -13,6 +13,12 @@
 ///   - the tab's underside pushes a fingertip below it down with a stiff spring; the tab rises
 ///     once that force passes `latch_force` (then against a soft spring), and the latch is
 ///     released while the tab is up by `latch_travel`;
+///   - or, with `knob`, the latch is a knob turned by a lever whose end is the tab: the lever
+///     turns about an axis normal to the face at `knob_offset` from its end (its underside is a
+///     line through the axis), once the torque of the fingertip's push about that axis passes
+///     `latch_force * |knob_offset|` (then against `knob_spring`), up to `knob_max_turn`; the
+///     latch is released while it is turned by `knob_release`. The contact is frictionless, so
+///     the lever pushes the fingertip along its normal, which tilts with the turn;
 ///   - while the fixed finger's tip is under the tab it hooks the handle: a horizontal spring of
 ///     `grip_stiffness` ties it to the door (the handle's lip; the hand can pull the door). The
 ///     lip is the handle's outer edge: toward the face the finger moves freely (the anchor
@@ -22,6 +28,9 @@
 ///     catch; it cannot close past 0;
 ///   - it opens toward the robot (a pull door: the handle's hook opens it, a push on the face
 ///     closes it) or, with `opens_away`, away from it (a push door: the other way round).
+///   - a fingertip beside the door's free edge, behind the face plane, meets the edge's corner
+///     (the same stiffness, no friction), so that a tip moved back over the face from beside the
+///     door feels the edge instead of the whole depth of the face at once;
 /// Not modelled: the cabinet's carcass and contacts of the palm or links with the door.
 #pragma once
 
@@ -61,6 +70,13 @@ struct CabinetParams {
   double catch_angle = units::from_deg(1.0);  ///< opening past which the catch no longer holds
   double door_below = 0.45;                   ///< door face below the latch [m]
   double door_above = 0.25;                   ///< door face above the latch [m]
+  bool knob = false;  ///< the latch is a knob turned by the lever under the fixed finger
+  /// The knob's axis from the lever's end (the latch point) along the face, > 0 away from the
+  /// hinge [m]; the lever reaches `tab_half_width` beyond its end
+  double knob_offset = 0.08;
+  double knob_spring = 1.28;                   ///< knob torsion spring beyond breakaway [N·m/rad]
+  double knob_release = units::from_deg(3.0);  ///< knob turn that frees the door [rad]
+  double knob_max_turn = units::from_deg(10.0);  ///< the knob's end stop [rad]
 };
 
 /// \brief +1 for a door that opens toward the robot (along the closed face's outward normal),
@@ -104,6 +120,23 @@ inline CabinetParams random_cabinet(Random& rng) {
   return c;
 }
 
+/// \brief The knob's axis from the lever's end along the face, positive to the robot's right
+/// (`TurnKnob::axis_offset`'s convention; `CabinetParams::knob_offset` is positive away from the
+/// hinge) [m].
+[[nodiscard]] inline double knob_axis_right(const CabinetParams& c) noexcept {
+  return c.hinge_left ? c.knob_offset : -c.knob_offset;
+}
+
+/// \brief Turns a cabinet's latch into a knob (`CabinetParams::knob`): the knob's axis 8 cm from
+/// the lever's end on either side of it, a breakaway force at the end of 1.2-1.8 lbf (the
+/// lightest still stops the fixed finger before it turns, the heaviest still turns with a
+/// 3 lbf lift where the finger meets the lever 2 cm in from its end).
+inline void make_knob(CabinetParams& c, Random& rng) {
+  c.knob = true;
+  c.knob_offset = rng.uniform() < 0.5 ? 0.08 : -0.08;
+  c.latch_force = units::from_lbf(rng.uniform(1.2, 1.8));
+}
+
 /// \brief The cabinet's state and contact forces (see the file comment).
 class Cabinet {
  public:
@@ -127,8 +160,13 @@ class Cabinet {
   /// \brief Opening angle [rad] (0 closed).
   [[nodiscard]] double angle() const noexcept { return theta_; }
 
-  /// \brief True while the release is lifted far enough to free the door.
-  [[nodiscard]] bool released() const noexcept { return lift_ >= p_.latch_travel; }
+  /// \brief True while the release is lifted (the knob turned) far enough to free the door.
+  [[nodiscard]] bool released() const noexcept {
+    return p_.knob ? turn_ >= p_.knob_release : lift_ >= p_.latch_travel;
+  }
+
+  /// \brief The knob's turn [rad] (0 without a knob).
+  [[nodiscard]] double turn() const noexcept { return turn_; }
 
   /// \brief The release's lift [m].
   [[nodiscard]] double lift() const noexcept { return lift_; }
@@ -186,19 +224,34 @@ class Cabinet {
         stiffness += p_.face_stiffness * u * u;
       } else {
         anchored_[i] = false;
+        // The door's free edge: a tip beside it, behind the face plane, meets its corner.
+        const double edge = p_.radius + p_.edge_margin;
+        const Eigen::Vector2d c(u - edge, w);  // from the corner to the tip centre (u, w)
+        const double corner_pen = radius - c.norm();
+        if (u > edge && corner_pen > 0.0 && z > p_.latch.z() - p_.door_below &&
+            z < p_.latch.z() + p_.door_above) {
+          const Eigen::Vector2d push = p_.face_stiffness * corner_pen * c.normalized();
+          force[i] += push.x() * t_now + push.y() * n_now;
+          torque -= swing_ * edge * push.y();
+          stiffness += p_.face_stiffness * edge * edge;
+        }
       }
     }
-    // The release and the handle's hook act on the fixed finger only.
-    {
-      const Vector3 d = tips[2] - hinge_;
-      const double u = d.dot(t_now);
-      const double w = d.dot(n_now);
+    // The release (or the knob's lever) and the handle's hook act on the fixed finger only.
+    const Vector3 d = tips[2] - hinge_;
+    const double u = d.dot(t_now);
+    const double w = d.dot(n_now);
+    const bool beside = w < p_.tab_depth && w > -0.02;  // within the tab's depth off the face
+    Hook at;  // where the tip is on the latch, and the latch's push on it
+    if (p_.knob) {
+      at = knob(tips[2], radius, u, beside, t_now);
+    } else {
       const double top = tips[2].z() + radius;
-      const bool under = std::abs(u - p_.radius) <= p_.tab_half_width && w < p_.tab_depth &&
-                         w > -0.02 && tips[2].z() < p_.latch.z() + lift_;
+      at.under = std::abs(u - p_.radius) <= p_.tab_half_width && beside &&
+                 tips[2].z() < p_.latch.z() + lift_;
       const double pen = top - p_.latch.z();  // against the release at rest
       double vertical = 0.0;
-      if (under && pen - lift_ > 0.0) {
+      if (at.under && pen - lift_ > 0.0) {
         const double push = p_.tab_stiffness * pen;  // at lift 0
         if (push <= p_.latch_force) {
           lift_ = 0.0;
@@ -211,18 +264,25 @@ class Cabinet {
       } else {
         lift_ = 0.0;
       }
-      force[2].z() -= vertical;
-      const bool engaged = under && pen - lift_ > -0.005;
+      at.push = -vertical * Vector3::UnitZ();
+      at.gap = pen - lift_;
+      at.along = u;
+      at.along_dir = t_now;
+    }
+    force[2] += at.push;
+    {
+      const bool engaged = at.under && at.gap > -0.005;
       if (engaged) {
         if (!hooked_) {
-          hook_ = Eigen::Vector2d(u, w);
+          hook_ = Eigen::Vector2d(at.along, w);
+          hook_u_ = u;
           hooked_ = true;
         }
         hook_.y() = std::min(hook_.y(), w);
-        const Eigen::Vector2d e = Eigen::Vector2d(u, w) - hook_;
-        force[2] -= p_.grip_stiffness * (e.x() * t_now + e.y() * n_now);
-        torque += swing_ * p_.grip_stiffness * e.y() * hook_.x();
-        stiffness += p_.grip_stiffness * hook_.x() * hook_.x();
+        const Eigen::Vector2d e = Eigen::Vector2d(at.along, w) - hook_;
+        force[2] -= p_.grip_stiffness * (e.x() * at.along_dir + e.y() * n_now);
+        torque += swing_ * p_.grip_stiffness * e.y() * hook_u_;
+        stiffness += p_.grip_stiffness * hook_u_ * hook_u_;
       } else {
         hooked_ = false;
       }
@@ -240,6 +300,64 @@ class Cabinet {
   }
 
  private:
+  /// The fixed finger at the latch: whether it is under it, its gap to it (> 0: pressing), its
+  /// coordinate along the latch's hook and that direction, and the latch's push on it.
+  struct Hook {
+    bool under = false;
+    double gap = -1.0;
+    double along = 0.0;
+    Vector3 along_dir = Vector3::Zero();
+    Vector3 push = Vector3::Zero();
+  };
+
+  /// The knob's lever against the fixed finger at `tip` (u: along the door from the hinge): sets
+  /// the knob's turn and returns the contact. The turn is where the push's torque about the
+  /// axis meets the breakaway torque plus the spring; that torque falls as the lever turns away,
+  /// so bisection finds it.
+  Hook knob(const Vector3& tip, double radius, double u, bool beside, const Vector3& t_now) {
+    const double s = p_.knob_offset >= 0.0 ? 1.0 : -1.0;
+    const double arm = std::abs(p_.knob_offset);
+    const Eigen::Vector2d q(u - (p_.radius + p_.knob_offset), tip.z() - p_.latch.z());
+    // The lever toward its end, and its underside's upward normal, at turn phi (face plane).
+    const auto lever = [s](double phi) {
+      return Eigen::Vector2d(-s * std::cos(phi), std::sin(phi));
+    };
+    const auto normal = [s](double phi) {
+      return Eigen::Vector2d(s * std::sin(phi), std::cos(phi));
+    };
+    const auto pen = [&](double phi) { return radius + q.dot(normal(phi)); };
+    const auto excess = [&](double phi) {  // the push's torque beyond the knob's [N·m]
+      return p_.tab_stiffness * std::max(pen(phi), 0.0) * q.dot(lever(phi)) - p_.latch_force * arm -
+             p_.knob_spring * phi;
+    };
+    Hook h;
+    const double reach = q.dot(lever(turn_));
+    h.under =
+        reach >= 0.0 && reach <= arm + p_.tab_half_width && beside && q.dot(normal(turn_)) < 0.0;
+    if (!h.under || pen(0.0) <= 0.0 || excess(0.0) <= 0.0) {
+      turn_ = 0.0;
+    } else if (excess(p_.knob_max_turn) >= 0.0) {
+      turn_ = p_.knob_max_turn;
+    } else {
+      double lo = 0.0;
+      double hi = p_.knob_max_turn;
+      for (int i = 0; i < 40; ++i) {
+        const double mid = 0.5 * (lo + hi);
+        (excess(mid) > 0.0 ? lo : hi) = mid;
+      }
+      turn_ = lo;
+    }
+    const Eigen::Vector2d m = normal(turn_);
+    const Eigen::Vector2d l = lever(turn_);
+    h.gap = pen(turn_);
+    if (h.under && h.gap > 0.0) {
+      h.push = -p_.tab_stiffness * h.gap * (m.x() * t_now + m.y() * Vector3::UnitZ());
+    }
+    h.along = q.dot(l);
+    h.along_dir = l.x() * t_now + l.y() * Vector3::UnitZ();
+    return h;
+  }
+
   [[nodiscard]] Vector3 t() const noexcept { return door_along(t0_, n0_, swing_, theta_); }
 
   [[nodiscard]] Vector3 n() const noexcept { return door_normal(t0_, n0_, swing_, theta_); }
@@ -252,10 +370,12 @@ class Cabinet {
   double swing_ = 1.0;  // +1: opens toward the robot (along n0), -1: away from it
   double theta_ = 0.0;
   double lift_ = 0.0;
+  double turn_ = 0.0;
   std::array<Eigen::Vector2d, 3> anchor_{};
   std::array<bool, 3> anchored_{};
   bool hooked_ = false;
-  Eigen::Vector2d hook_ = Eigen::Vector2d::Zero();
+  Eigen::Vector2d hook_ = Eigen::Vector2d::Zero();  // (along the hook, off the face) [m]
+  double hook_u_ = 0.0;                             // the hook's distance from the hinge [m]
 };
 
 }  // namespace forcesense::sim

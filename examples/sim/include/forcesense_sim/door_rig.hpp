@@ -190,6 +190,16 @@ struct DoorPath {
   double ajar_angle = units::from_deg(5.0);   ///< where the pull hands over to step 5 [rad]
   double palm_turn = 1.0;                     ///< the palm's turn per door turn past `ajar_angle`
   double standoff = 0.1;  ///< fingertip 3's distance from the face before the approach [m]
+  /// The hand's turn about the palm normal from the latch on, signed about the normal into the
+  /// face (a knob turned by its lever: the task turns the hand about the knob's axis) [rad]
+  double palm_roll = 0.0;
+  double roll_rise = 0.0;  ///< fingertip 3's rise with that turn [m]
+
+  /// \brief The palm's orientation facing `into` (horizontal unit), turned by the fraction
+  /// `rolled` of `palm_roll`.
+  [[nodiscard]] Matrix3 palm(const Vector3& into, double rolled) const {
+    return Eigen::AngleAxisd(rolled * palm_roll, into) * palm_facing(into);
+  }
 
   /// \brief The palm's turn from facing the closed door when the door is at `door` [rad].
   [[nodiscard]] double palm_angle(double door) const noexcept {
@@ -509,13 +519,13 @@ inline bool follows_door_path(const DoorRigConfig& config,
   const Vector3 n0 = -into;
   const Vector3 tip3 = DoorRig::fingertips_for(config)[2];
   const double swing = swing_sign(cabinet);
-  const auto pose = [&](double th, double back) {
+  const auto pose = [&](double th, double back, double rolled) {
     const Vector3 t = door_along(t0, n0, swing, th);
     const Vector3 n = door_normal(t0, n0, swing, th);
     Isometry3 T = Isometry3::Identity();
-    T.linear() = palm_facing(-door_normal(t0, n0, swing, path.palm_angle(th)));
+    T.linear() = path.palm(-door_normal(t0, n0, swing, path.palm_angle(th)), rolled);
     Vector3 tip = door.hinge() + cabinet.radius * t + (config.tip_radius + back) * n;
-    tip.z() = cabinet.latch.z();
+    tip.z() = cabinet.latch.z() + rolled * path.roll_rise;
     T.translation() = tip - T.linear() * tip3;
     return T;
   };
@@ -533,7 +543,7 @@ inline bool follows_door_path(const DoorRigConfig& config,
   // The start and the stand-off pose share the palm's orientation: a straight line between them.
   const double standoff = path.standoff;
   const double open_angle = path.open_angle;
-  const Isometry3 T_stand = pose(0.0, standoff);
+  const Isometry3 T_stand = pose(0.0, standoff, 0.0);
   const Vector3 move = T_stand.translation() - T_start.translation();
   int n = static_cast<int>(std::ceil(move.norm() / (speed * dt)));
   for (int k = 1; k <= n; ++k) {
@@ -546,11 +556,18 @@ inline bool follows_door_path(const DoorRigConfig& config,
   n = static_cast<int>(std::ceil(standoff / (speed * dt)));
   for (int k = 1; k <= n + 20; ++k) {
     const double back = standoff * std::max(0.0, 1.0 - static_cast<double>(k) / n);
-    rig->follow(pose(0.0, back));
+    rig->follow(pose(0.0, back, 0.0));
+  }
+  // The latch: the hand turns by palm_roll (a knob), in 1 s.
+  n = path.palm_roll == 0.0 ? 0 : static_cast<int>(std::ceil(1.0 / dt));
+  for (int k = 1; k <= n; ++k) {
+    if (!followed(pose(0.0, 0.0, static_cast<double>(k) / n))) {
+      return false;
+    }
   }
   n = static_cast<int>(std::ceil(open_angle * cabinet.radius / (speed * dt)));
   for (int k = 0; k <= n + 20; ++k) {
-    if (!followed(pose(open_angle * std::min(1.0, static_cast<double>(k) / n), 0.0))) {
+    if (!followed(pose(open_angle * std::min(1.0, static_cast<double>(k) / n), 0.0, 1.0))) {
       return false;
     }
   }
@@ -584,22 +601,22 @@ inline Placement dexterous_latch(const DoorRigConfig& config,
   const double swing = swing_sign(cabinet);
   // Wrist centres along the path relative to the latch point (they do not depend on it).
   std::vector<Vector3> rel;
-  const auto palm_at = [&](const Vector3& tip, const Vector3& into) {
+  const auto palm_at = [&](const Vector3& tip, const Vector3& into, double rolled) {
     Isometry3 T = Isometry3::Identity();
-    T.linear() = palm_facing(into);
-    T.translation() = tip - T.linear() * tip3;
+    T.linear() = path.palm(into, rolled);
+    T.translation() = tip + rolled * path.roll_rise * Vector3::UnitZ() - T.linear() * tip3;
     return Vector3(T * wrist_tool);
   };
   rel.push_back(task_start_pose(Vector3::Zero(), into0, start) * wrist_tool);
   const double open_angle = path.open_angle;
-  rel.push_back(palm_at(-(path.standoff + config.tip_radius) * into0, into0));
+  rel.push_back(palm_at(-(path.standoff + config.tip_radius) * into0, into0, 0.0));
   const int n_arc = 46;
   for (int k = 0; k < n_arc; ++k) {
     const double th = open_angle * k / (n_arc - 1);
     const Vector3 t = door_along(t0, n0, swing, th);
     const Vector3 n = door_normal(t0, n0, swing, th);
     const Vector3 tip = -cabinet.radius * t0 + cabinet.radius * t + config.tip_radius * n;
-    rel.push_back(palm_at(tip, -door_normal(t0, n0, swing, path.palm_angle(th))));
+    rel.push_back(palm_at(tip, -door_normal(t0, n0, swing, path.palm_angle(th)), 1.0));
   }
   std::vector<Placement> candidates;
   for (int i = 0; i <= 120; ++i) {
