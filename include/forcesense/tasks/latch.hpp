@@ -9,7 +9,8 @@
 /// the face at `slide_speed` until the latch pushes it down with more than `contact_force`.
 /// Then, once per cycle, `release()` moves the hand to keep `lift_force` on the latch and says
 /// when it counts as released; in steps 4 and 5 `hold()` gives the force to keep on the latch
-/// (the full lifting force until the door is past the catch, then `ajar_force`).
+/// (`LiftRelease`: the lifting force until the door is past the catch, then `ajar_force`;
+/// `TurnKnob`: the lifting force to the end, the knob kept turned).
 ///
 /// Frames and units: world, SI; z up. Forces are those the environment exerts on the hand.
 #pragma once
@@ -127,8 +128,8 @@ struct LiftRelease : LatchSettings {
 /// turned by its lever, whose end the fixed finger lifts. The policy turns the hand about the
 /// knob's axis, taken at `axis_offset` along the face from where the finger met the lever, at
 /// the height where it met it (the lever's underside). The force loop runs along the finger's arc
-/// about that axis: the
-/// turn grows while the lever pushes back with less than `lift_force`. An axis misplaced along
+/// about that axis: the turn grows while the lever pushes back with less than `lift_force`. The
+/// knob stays turned through steps 4 and 5 (see `hold()`). An axis misplaced along
 /// the lever (the finger met it off its end) still moves the finger across the lever, not along
 /// it; the turn then reads about the knob's turn times (finger to true axis) / (finger to taken
 /// axis).
