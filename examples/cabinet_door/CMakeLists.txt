@@ -32,6 +32,10 @@ if(COMMAND forcesense_configure_target)
   add_test(NAME "example: cabinet_door json"
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cabinet_door> "-DARGS=--seed|3|--json|--trials|4"
                    -DMAX_SECONDS=120 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_cabinet_door.cmake)
+  # The same with knob latches (--knob, the turn-a-knob policy).
+  add_test(NAME "example: cabinet_door --knob json"
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cabinet_door> "-DARGS=--knob|--seed|11|--json|--trials|2"
+                   -DMAX_SECONDS=120 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_cabinet_door.cmake)
   # --plot: the arc with the hinge fits and the force per step, as PNG files (with gnuplot).
   add_test(NAME "example: cabinet_door --plot"
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:cabinet_door> "-DARGS=--seed|3"

@@ -129,8 +129,8 @@ inline CabinetParams random_cabinet(Random& rng) {
 
 /// \brief Turns a cabinet's latch into a knob (`CabinetParams::knob`): the knob's axis 8 cm from
 /// the lever's end on either side of it, a breakaway force at the end of 1.2-1.8 lbf (the
-/// lightest still stops the fixed finger before it turns, the heaviest still turns with a
-/// 3 lbf lift where the finger meets the lever 2 cm in from its end).
+/// lightest holds more than the task's 1 lbf contact force at the end, the heaviest still turns
+/// past its release with a 3 lbf lift where the finger meets the lever 2 cm in from its end).
 inline void make_knob(CabinetParams& c, Random& rng) {
   c.knob = true;
   c.knob_offset = rng.uniform() < 0.5 ? 0.08 : -0.08;
