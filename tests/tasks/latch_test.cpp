@@ -147,6 +147,9 @@ TEST_CASE("latch policies refuse bad settings with a message", "[tasks][latch]")
   lift.contact_force = lift.lift_force + 1.0;
   REQUIRE(lift.check() != nullptr);
   CHECK(std::string(lift.check()).find("contact force") != std::string::npos);
+  lift = {};
+  lift.ajar_force = std::numeric_limits<double>::quiet_NaN();  // the lift's own setting
+  CHECK(lift.check() != nullptr);
   fs::TurnKnob knob;
   CHECK(knob.check() == nullptr);
   for (const double bad : {0.0, 0.005, -0.001, std::numeric_limits<double>::quiet_NaN()}) {

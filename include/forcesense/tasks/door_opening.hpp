@@ -655,10 +655,14 @@ class DoorOpening {
   /// Workpiece x, the face direction. The grasp point sits in front of the face, the fingertip
   /// behind the release's lip, so that angle starts at atan(offset / radius), 4-5 deg on the
   /// simulated cabinets, and the door stopped that much short of `open_angle`.)
-  [[nodiscard]] double angle_of(const Vector3& p) const noexcept {
+  [[nodiscard]] double angle_of(const Vector3& p) const noexcept { return std::abs(turn_of(p)); }
+
+  /// The signed turn about z of the hinge-to-`p` vector from the first arc point's, about the
+  /// fitted hinge [rad] (the sign says which way the door opens).
+  [[nodiscard]] double turn_of(const Vector3& p) const noexcept {
     const Eigen::Vector2d a = arc_[0] - status_.findings.hinge;
     const Eigen::Vector2d b = Eigen::Vector2d(p.x(), p.y()) - status_.findings.hinge;
-    return std::abs(std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b)));
+    return std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b));
   }
 
   /// +1 for a door that opens toward the robot (step 4 moves away from the face), -1 for one that
@@ -679,10 +683,7 @@ class DoorOpening {
     s.angle = f.angle;
     s.fit_trusted = f.hinge_found && f.hinge_sd <= c_.hinge_sd_limit;
     if (p != nullptr && f.hinge_found) {
-      const Eigen::Vector2d a = arc_[0] - f.hinge;
-      const Eigen::Vector2d b = Eigen::Vector2d(p->x(), p->y()) - f.hinge;
-      const Eigen::AngleAxisd turned(std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b)),
-                                     Vector3::UnitZ());
+      const Eigen::AngleAxisd turned(turn_of(*p), Vector3::UnitZ());
       s.into = turned * into_;
       s.along = turned * face_x_;
     }
@@ -748,11 +749,10 @@ class DoorOpening {
     if (!f.hinge_found || f.side_sigmas < 1.0) {
       return "the hinge could not be found from the arc";
     }
-    const Eigen::Vector2d r = anchor_open(T_w_ee * c_.tips[2]);
+    const Vector3 p = T_w_ee * c_.tips[2];
+    anchor_open(p);
     // The opening direction of the polar angle: the way the path has turned so far.
-    const Eigen::Vector2d r0 = arc_[0] - f.hinge;
-    const double turned = std::atan2(r0.x() * r.y() - r0.y() * r.x(), r0.dot(r));
-    open_sign_ = turned >= 0.0 ? 1.0 : -1.0;
+    open_sign_ = turn_of(p) >= 0.0 ? 1.0 : -1.0;
     next_step(DoorStep::open, stamp);
     monitor_select();
     curl_ = c_.open_turn < 1.0;
@@ -760,15 +760,14 @@ class DoorOpening {
   }
 
   /// Step 5's polar coordinates about the current hinge fit, anchored at the grasp point `p`:
-  /// angle, radius, radial offset, and the fit they belong to. Returns hinge-to-`p`.
-  Eigen::Vector2d anchor_open(const Vector3& p) noexcept {
+  /// angle, radius, radial offset, and the fit they belong to.
+  void anchor_open(const Vector3& p) noexcept {
     const DoorFindings& f = status_.findings;
     const Eigen::Vector2d r = Eigen::Vector2d(p.x(), p.y()) - f.hinge;
     open_phi_ = std::atan2(r.y(), r.x());
     open_radius_ = f.radius;
     radial_offset_ = r.norm() - open_radius_;
     open_fits_ = f.fits;
-    return r;
   }
 
   const char* run_open(const Isometry3& T_w_ee, double stamp) noexcept {
@@ -785,14 +784,14 @@ class DoorOpening {
       regulate(Vector3::UnitZ(), hold.z());
       if (!curl_ || stamp - t_phase_ >= c_.curl_time) {
         phase_ = 1;
-        (void)anchor_open(T_cmd_ * c_.tips[2]);
+        anchor_open(T_cmd_ * c_.tips[2]);
       }
       return nullptr;
     }
     if (f.fits != open_fits_) {
       // A new fit moves the centre the path turns about: re-anchor on it at the commanded
       // point, so that the command does not jump by the centre's change.
-      (void)anchor_open(T_cmd_ * c_.tips[2]);
+      anchor_open(T_cmd_ * c_.tips[2]);
     }
     // Radial compliance: the radius follows the radial force (null it, but for the latch's).
     const Vector3 radial(std::cos(open_phi_), std::sin(open_phi_), 0.0);

@@ -9,7 +9,7 @@
 /// the face at `slide_speed` until the latch pushes it down with more than `contact_force`.
 /// Then, once per cycle, `release()` moves the hand to keep `lift_force` on the latch and says
 /// when it counts as released; in steps 4 and 5 `hold()` gives the force to keep on the latch
-/// (`LiftRelease`: the lifting force until the door is past the catch, then `ajar_force`;
+/// (`LiftRelease`: the lifting force until the door is past the catch, then its `ajar_force`;
 /// `TurnKnob`: the lifting force to the end, the knob kept turned).
 ///
 /// Frames and units: world, SI; z up. Forces are those the environment exerts on the hand.
@@ -56,8 +56,7 @@ struct LatchAction {
   const char* failure = nullptr;           ///< why the latch cannot be released (static text)
 };
 
-/// \brief Settings every latch policy has: finding the latch, the lifting force and its hold,
-/// the lighter force kept once the door is past the catch; and the hold of steps 4 and 5.
+/// \brief Settings every latch policy has: finding the latch, the lifting force and its hold.
 ///
 /// Invariant (checked by `check()`): every value finite and > 0, `contact_force < lift_force`.
 struct LatchSettings {
@@ -67,18 +66,13 @@ struct LatchSettings {
   double hold_tolerance = units::from_lbf(0.4);  ///< |force - lift_force| counted as held [N]
   double max_travel = 0.09;   ///< slide travel after which the latch counts as not found [m]
   double slide_speed = 0.01;  ///< speed up the face [m/s]
-  /// Lifting force kept once the door is ajar past `release_angle` (the catch is cleared), the
-  /// angle measured about a hinge fit whose centre sd is within `DoorConfig::hinge_sd_limit`: an
-  /// early fit on a short arc can read the door as open while the catch still holds it [N]
-  double ajar_force = units::from_lbf(1.0);
-  double release_angle = units::from_deg(3.0);  ///< see `ajar_force` [rad]
 
   /// \brief Null when the settings keep the invariant, else what is wrong (static text).
   [[nodiscard]] const char* check() const noexcept {
-    for (const double v : {contact_force, lift_force, hold_time, hold_tolerance, max_travel,
-                           slide_speed, ajar_force, release_angle}) {
-      if (!(std::isfinite(v) && v > 0.0)) {
-        return "every latch force, time, travel, speed and angle must be finite and > 0";
+    for (const double v :
+         {contact_force, lift_force, hold_time, hold_tolerance, max_travel, slide_speed}) {
+      if (!positive(v)) {
+        return positive_message;
       }
     }
     if (!(contact_force < lift_force)) {
@@ -87,12 +81,12 @@ struct LatchSettings {
     return nullptr;
   }
 
-  /// \brief Steps 4 and 5: the force to keep on the latch [N].
-  [[nodiscard]] double held_force(const LatchSense& s) const noexcept {
-    return s.fit_trusted && s.angle > release_angle ? ajar_force : lift_force;
-  }
-
  protected:
+  static constexpr const char* positive_message =
+      "every latch force, time, travel, speed and angle must be finite and > 0";
+
+  [[nodiscard]] static bool positive(double v) noexcept { return std::isfinite(v) && v > 0.0; }
+
   /// \brief True when `pushed` has been within `hold_tolerance` of `lift_force` for
   /// `hold_time`; restarts the timer while it is outside.
   [[nodiscard]] bool held(double pushed, double stamp, LatchTrack& t) const noexcept {
@@ -107,6 +101,21 @@ struct LatchSettings {
 /// \brief Latch policy "lift a release under the latch" (the thesis' latch): keep `lift_force`
 /// straight up on the release for `hold_time`.
 struct LiftRelease : LatchSettings {
+  /// Lifting force kept once the door is ajar past `release_angle` (the catch is cleared), the
+  /// angle measured about a hinge fit whose centre sd is within `DoorConfig::hinge_sd_limit`: an
+  /// early fit on a short arc can read the door as open while the catch still holds it [N]
+  double ajar_force = units::from_lbf(1.0);
+  double release_angle = units::from_deg(3.0);  ///< see `ajar_force` [rad]
+
+  /// \brief Null when the settings keep the invariant (those of `LatchSettings`, and
+  /// `ajar_force`, `release_angle` finite and > 0), else what is wrong (static text).
+  [[nodiscard]] const char* check() const noexcept {
+    if (const char* why = LatchSettings::check()) {
+      return why;
+    }
+    return positive(ajar_force) && positive(release_angle) ? nullptr : positive_message;
+  }
+
   /// \brief Step 3 after the release is met: the force loop lifts straight up.
   /// \note Real-time: noexcept, no allocation.
   [[nodiscard]] LatchAction release(const LatchSense& s, LatchTrack& t) const noexcept {
@@ -120,7 +129,8 @@ struct LiftRelease : LatchSettings {
   /// task's force loops null the rest of the force across the pull [N].
   /// \note Real-time: noexcept, no allocation.
   [[nodiscard]] Vector3 hold(const LatchSense& s, const LatchTrack& /*t*/) const noexcept {
-    return -held_force(s) * Vector3::UnitZ();
+    const double f = s.fit_trusted && s.angle > release_angle ? ajar_force : lift_force;
+    return -f * Vector3::UnitZ();
   }
 };
 
@@ -184,8 +194,8 @@ struct TurnKnob : LatchSettings {
 
   /// \brief Steps 4 and 5: the force on the hand to keep from the lever: `lift_force` against
   /// the finger's direction of travel at the turn reached, in the face as it has turned with the
-  /// door. The knob stays turned to the end (`ajar_force` is not used): let go, it would turn
-  /// back and carry the finger on its arc, a step of reach x (1 - cos turn) across the hinge arc.
+  /// door. The knob stays turned to the end: let go, it would turn back and carry the finger on
+  /// its arc, a step of reach x (1 - cos turn) across the hinge arc.
   /// \note Real-time: noexcept, no allocation.
   [[nodiscard]] Vector3 hold(const LatchSense& s, const LatchTrack& t) const noexcept {
     return -lift_force * arc_travel(s, t);

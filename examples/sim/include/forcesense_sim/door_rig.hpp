@@ -195,10 +195,16 @@ struct DoorPath {
   double palm_roll = 0.0;
   double roll_rise = 0.0;  ///< fingertip 3's rise with that turn [m]
 
-  /// \brief The palm's orientation facing `into` (horizontal unit), turned by the fraction
-  /// `rolled` of `palm_roll`.
-  [[nodiscard]] Matrix3 palm(const Vector3& into, double rolled) const {
-    return Eigen::AngleAxisd(rolled * palm_roll, into) * palm_facing(into);
+  /// \brief The palm pose facing `into` (horizontal unit) that puts fingertip 3 (`tip3`, palm
+  /// frame) at `tip`, both turned and raised by the fraction `rolled` of the roll.
+  [[nodiscard]] Isometry3 palm_pose(const Vector3& tip,
+                                    const Vector3& into,
+                                    double rolled,
+                                    const Vector3& tip3) const {
+    Isometry3 T = Isometry3::Identity();
+    T.linear() = Eigen::AngleAxisd(rolled * palm_roll, into) * palm_facing(into);
+    T.translation() = tip + rolled * roll_rise * Vector3::UnitZ() - T.linear() * tip3;
+    return T;
   }
 
   /// \brief The palm's turn from facing the closed door when the door is at `door` [rad].
@@ -522,12 +528,9 @@ inline bool follows_door_path(const DoorRigConfig& config,
   const auto pose = [&](double th, double back, double rolled) {
     const Vector3 t = door_along(t0, n0, swing, th);
     const Vector3 n = door_normal(t0, n0, swing, th);
-    Isometry3 T = Isometry3::Identity();
-    T.linear() = path.palm(-door_normal(t0, n0, swing, path.palm_angle(th)), rolled);
     Vector3 tip = door.hinge() + cabinet.radius * t + (config.tip_radius + back) * n;
-    tip.z() = cabinet.latch.z() + rolled * path.roll_rise;
-    T.translation() = tip - T.linear() * tip3;
-    return T;
+    tip.z() = cabinet.latch.z();
+    return path.palm_pose(tip, -door_normal(t0, n0, swing, path.palm_angle(th)), rolled, tip3);
   };
   const Isometry3 T_start = task_start_pose(cabinet.latch, into, start);
   auto rig = DoorRig::make(config, T_start, 0);
@@ -602,10 +605,7 @@ inline Placement dexterous_latch(const DoorRigConfig& config,
   // Wrist centres along the path relative to the latch point (they do not depend on it).
   std::vector<Vector3> rel;
   const auto palm_at = [&](const Vector3& tip, const Vector3& into, double rolled) {
-    Isometry3 T = Isometry3::Identity();
-    T.linear() = path.palm(into, rolled);
-    T.translation() = tip + rolled * path.roll_rise * Vector3::UnitZ() - T.linear() * tip3;
-    return Vector3(T * wrist_tool);
+    return Vector3(path.palm_pose(tip, into, rolled, tip3) * wrist_tool);
   };
   rel.push_back(task_start_pose(Vector3::Zero(), into0, start) * wrist_tool);
   const double open_angle = path.open_angle;
