@@ -25,9 +25,41 @@ const door_demo::MonteCarlo& result() {
   return mc;
 }
 
-}  // namespace
-
 using Catch::Matchers::WithinAbs;
+
+// Runs `n` trials of `o` from `seed`: every cabinet has the latch and swing `o` asks for, and
+// every stop names its reason. Every door that opened stands within `open_tolerance_deg` of
+// 90 deg, with the hinge side right, the hinge within 5 mm and every true force under 4 lbf, and
+// passes `check`. Returns the number opened.
+template <class Check>
+int opened_doors(const door_demo::TrialOptions& o,
+                 std::uint64_t seed,
+                 int n,
+                 double open_tolerance_deg,
+                 const Check& check) {
+  const auto mc = door_demo::run_monte_carlo(seed, n, o, nullptr);
+  REQUIRE(mc.trials == n);
+  int opened = 0;
+  for (const auto& r : mc.results) {
+    INFO("seed " << r.seed << ": " << r.stop_step << ", " << r.reason);
+    REQUIRE(r.cabinet.opens_away == o.push_doors);
+    REQUIRE(r.cabinet.knob == o.knob_latches);
+    if (!r.success) {
+      CHECK_FALSE(r.reason.empty());
+      continue;
+    }
+    ++opened;
+    CHECK_THAT(r.door_angle, WithinAbs(forcesense::units::from_deg(90.0),
+                                       forcesense::units::from_deg(open_tolerance_deg)));
+    CHECK(r.side_correct);
+    CHECK(r.hinge_error < 0.005);
+    CHECK(r.max_true_force < forcesense::units::from_lbf(4.0));
+    check(r);
+  }
+  return opened;
+}
+
+}  // namespace
 
 // One Monte Carlo, four checks, in one test case: CTest runs every test case in a process of its
 // own, so four test cases ran the trials four times (116 s each in a GCC Debug build).
@@ -113,25 +145,9 @@ TEST_CASE("doors that swing away from the robot open to 90 deg with the push pol
   door_demo::TrialOptions o;
   o.push_doors = true;
   const int n = forcesense::test::trials(10, 4);
-  const auto mc = door_demo::run_monte_carlo(301, n, o, nullptr);
-  REQUIRE(mc.trials == n);
-  int opened = 0;
-  for (const auto& r : mc.results) {
-    INFO("seed " << r.seed << ": " << r.stop_step << ", " << r.reason);
-    REQUIRE(r.cabinet.opens_away);
-    if (!r.success) {
-      CHECK_FALSE(r.reason.empty());
-      continue;
-    }
-    ++opened;
-    // The task's angle is the hand's turn about the fitted hinge; the pushed doors stand at
-    // 90.1-91.0 deg when it reads 90 (seeds 301-320).
-    CHECK_THAT(r.door_angle,
-               WithinAbs(forcesense::units::from_deg(90.0), forcesense::units::from_deg(1.5)));
-    CHECK(r.side_correct);
-    CHECK(r.hinge_error < 0.005);
-    CHECK(r.max_true_force < forcesense::units::from_lbf(4.0));
-  }
+  // The task's angle is the hand's turn about the fitted hinge; the pushed doors stand at
+  // 90.1-91.0 deg when it reads 90 (seeds 301-320).
+  const int opened = opened_doors(o, 301, n, 1.5, [](const door_demo::TrialResult&) {});
   CHECK(opened == n);  // seeds 301-320: all 20 open
 }
 
@@ -140,28 +156,13 @@ TEST_CASE("knobs turned by a lever open to 90 deg with the turn-a-knob policy",
   door_demo::TrialOptions o;
   o.knob_latches = true;
   const int n = forcesense::test::trials(10, 4);
-  const auto mc = door_demo::run_monte_carlo(11, n, o, nullptr);
-  REQUIRE(mc.trials == n);
-  int opened = 0;
-  for (const auto& r : mc.results) {
-    INFO("seed " << r.seed << ": " << r.stop_step << ", " << r.reason);
-    REQUIRE(r.cabinet.knob);
-    if (!r.success) {
-      CHECK_FALSE(r.reason.empty());
-      continue;
-    }
-    ++opened;
-    CHECK_THAT(r.door_angle,
-               WithinAbs(forcesense::units::from_deg(90.0), forcesense::units::from_deg(1.0)));
+  const int opened = opened_doors(o, 11, n, 1.0, [](const door_demo::TrialResult& r) {
     // The knob was turned past its release, and the task's turn reads it within the ratio that
     // the finger's landing off the lever's end gives (2 cm on the 8 cm lever: 0.75-1.33).
     CHECK(r.true_latch_turn >= r.cabinet.knob_release);
     CHECK(r.status.findings.latch_turn > 0.7 * r.true_latch_turn);
     CHECK(r.status.findings.latch_turn < 1.4 * r.true_latch_turn);
-    CHECK(r.side_correct);
-    CHECK(r.hinge_error < 0.005);
-    CHECK(r.max_true_force < forcesense::units::from_lbf(4.0));
-  }
+  });
   CHECK(opened == n);  // seeds 11-20: all 10 open
 }
 
