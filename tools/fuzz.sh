@@ -21,8 +21,15 @@ launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 t0=$(date +%s)
 cmake --preset fuzz "${launcher[@]}" >/dev/null
+# CMake's Makefiles build the goals of one `--target a b c` call one after another, each on one
+# job; so when every target is asked for, build the aggregate `fuzzers`, whose parts run in parallel.
 targets=()
-for n in "${names[@]}"; do targets+=("forcesense_fuzz_${n%%=*}"); done
+for n in "${names[@]}"; do
+  [[ " ${targets[*]} " == *" forcesense_fuzz_${n%%=*} "* ]] || targets+=("forcesense_fuzz_${n%%=*}")
+done
+every=1
+for n in "${all[@]}"; do [[ " ${targets[*]} " == *" forcesense_fuzz_$n "* ]] || every=0; done
+[ "$every" -eq 1 ] && targets=(fuzzers)
 cmake --build "$build" -j "${FUZZ_JOBS:-2}" --target "${targets[@]}"
 echo "fuzz: built ${#names[@]} target(s) in $(( $(date +%s) - t0 )) s"
 
