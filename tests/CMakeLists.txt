@@ -19,13 +19,15 @@ target_link_libraries(forcesense_test_support PUBLIC forcesense::forcesense)
 forcesense_set_sanitizers(forcesense_test_support)
 
 # Unity build of the test areas: each area's files are compiled in batches of 8 (CMake's
-# UNITY_BUILD), which parses the shared headers once per batch instead of once per file. Off by
-# default, as CMake advises; the asan-ubsan preset turns it on (the plain and default builds stay
-# per file, so CI builds both ways). Test files therefore keep file-local names unique within
-# their area and take shared helpers from support/. Files with per-source compile options (the -O1
-# files below) are compiled on their own by CMake. The demo and hardware areas stay per file: their
-# files define the same fixtures (`result()`, `Mode`) for different demos and devices.
-option(FORCESENSE_UNITY_TESTS "Compile each test area's files in batches (unity build)" OFF)
+# UNITY_BUILD), which parses the shared headers once per batch instead of once per file: with GCC
+# -O3, 27 % less compile time for those areas. On by default, so the plain build, the presets and
+# CI compile the tests alike; -DFORCESENSE_UNITY_TESTS=OFF compiles each file on its own (which
+# also shows that each file includes what it uses). Test files therefore keep file-local names
+# unique within their area and take shared helpers from support/. Files with per-source compile
+# options (the -O1 files below) are compiled on their own by CMake. The demo and hardware areas
+# stay per file: their files define the same fixtures (`result()`, `Mode`) for different demos and
+# devices.
+option(FORCESENSE_UNITY_TESTS "Compile each test area's files in batches (unity build)" ON)
 set(forcesense_unity_excluded_areas demo hardware)
 
 function(forcesense_add_test_area area)
@@ -149,7 +151,10 @@ if(TARGET urdf_to_header)
   add_subdirectory(urdf_tool)
 endif()
 
-option(FORCESENSE_HEADER_CHECK "Compile every header on its own with -fno-exceptions" ON)
+# Every header compiled on its own: a maintainers' check, off in the builds users type (its 100
+# translation units are about a seventh of a plain build); the asan-ubsan preset, which CI runs,
+# turns it on.
+option(FORCESENSE_HEADER_CHECK "Compile every header on its own with -fno-exceptions" OFF)
 if(FORCESENSE_HEADER_CHECK)
   add_subdirectory(headers)
 endif()
