@@ -151,9 +151,9 @@ if(TARGET urdf_to_header)
   add_subdirectory(urdf_tool)
 endif()
 
-# Every header compiled on its own: a maintainers' check, off in the builds users type (its 100
-# translation units are about a seventh of a plain build); the asan-ubsan preset, which CI runs,
-# turns it on.
+# Every header compiled on its own: a maintainers' check, off in the builds users type (one
+# translation unit per header, about a seventh of a plain build's compile time); the asan-ubsan
+# preset, which CI runs, turns it on.
 option(FORCESENSE_HEADER_CHECK "Compile every header on its own with -fno-exceptions" OFF)
 if(FORCESENSE_HEADER_CHECK)
   add_subdirectory(headers)

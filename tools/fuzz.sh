@@ -21,8 +21,9 @@ launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 t0=$(date +%s)
 cmake --preset fuzz "${launcher[@]}" >/dev/null
-# CMake's Makefiles build the goals of one `--target a b c` call one after another, each on one
-# job; so when every target is asked for, build the aggregate `fuzzers`, whose parts run in parallel.
+# CMake's Makefiles build the goals of one `--target a b c` call one after another, and a target
+# of one source file keeps one job busy; so when every target is asked for, build the aggregate
+# `fuzzers` instead, whose parts make runs side by side.
 targets=()
 for n in "${names[@]}"; do
   [[ " ${targets[*]} " == *" forcesense_fuzz_${n%%=*} "* ]] || targets+=("forcesense_fuzz_${n%%=*}")
