@@ -113,12 +113,11 @@ struct Circle3Fit {
 namespace detail {
 
 /// Geometric residuals |p_i - c| - r and their Jacobian with respect to (cx, cy, r).
-template <class = void>
-void circle_residuals(std::span<const Eigen::Vector2d> points,
-                      const Eigen::Vector2d& c,
-                      double r,
-                      Eigen::VectorXd& d,
-                      Eigen::MatrixXd& J) {
+inline void circle_residuals(std::span<const Eigen::Vector2d> points,
+                             const Eigen::Vector2d& c,
+                             double r,
+                             Eigen::VectorXd& d,
+                             Eigen::MatrixXd& J) {
   const auto n = static_cast<Eigen::Index>(points.size());
   d.resize(n);
   J.resize(n, 3);

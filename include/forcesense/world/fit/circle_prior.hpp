@@ -71,15 +71,14 @@ struct PriorState {
 };
 
 /// Residual vector and Jacobian of the prior fit (see `fit_circle_with_prior`).
-template <class = void>
-void prior_residuals(std::span<const Eigen::Vector2d> points,
-                     const CirclePrior& prior,
-                     double phi0,
-                     double sigma_p,
-                     const PriorState& x,
-                     bool free_point,
-                     Eigen::VectorXd& e,
-                     Eigen::MatrixXd& J) {
+inline void prior_residuals(std::span<const Eigen::Vector2d> points,
+                            const CirclePrior& prior,
+                            double phi0,
+                            double sigma_p,
+                            const PriorState& x,
+                            bool free_point,
+                            Eigen::VectorXd& e,
+                            Eigen::MatrixXd& J) {
   const auto n = static_cast<Eigen::Index>(points.size());
   const Eigen::Index np = free_point ? 4 : 2;
   const Eigen::Index m = n + 1 + (free_point ? 2 : 0);

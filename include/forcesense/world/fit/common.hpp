@@ -20,12 +20,13 @@
 /// error whose message names the measure that failed and its threshold; no fit returns NaN.
 ///
 /// \par Why the fits are templates
-/// Each fit is a function template with one defaulted, unused parameter (`template <class =
-/// void>`), called as an ordinary function. Its body, with Eigen's decompositions, is then
-/// compiled only in the translation units that call it: including the fits costs GCC 12 about
-/// 3 s per translation unit (mostly Eigen's own headers) instead of 30 s. A project that calls a
-/// fit from many files can compile it once with an explicit instantiation
-/// (tests/support/compiled_fits.hpp shows how).
+/// Each fit, and each helper that uses one of Eigen's decompositions, is a function template
+/// with one defaulted, unused parameter (`template <class = void>`), called as an ordinary
+/// function. Its body is then compiled only in the translation units that call it: including the
+/// fits costs GCC 12 about 3 s per translation unit (mostly Eigen's own headers) instead of 30 s.
+/// Helpers without a decomposition (the residual functions, the data checks) are plain inline
+/// functions: they add nothing measurable. A project that calls a fit from many files can compile
+/// it once with an explicit instantiation (tests/support/compiled_fits.hpp shows how).
 #pragma once
 
 #include <algorithm>

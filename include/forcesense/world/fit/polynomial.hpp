@@ -178,13 +178,12 @@ inline double order_score(const PolynomialFit& f, OrderCriterion c) {
 }
 
 /// Checks x and y and builds the scaled variable.
-template <class = void>
-Status polynomial_data(std::span<const double> x,
-                       std::span<const double> y,
-                       Eigen::VectorXd& t,
-                       Eigen::VectorXd& yv,
-                       double& offset,
-                       double& scale) {
+inline Status polynomial_data(std::span<const double> x,
+                              std::span<const double> y,
+                              Eigen::VectorXd& t,
+                              Eigen::VectorXd& yv,
+                              double& offset,
+                              double& scale) {
   if (x.size() != y.size()) {
     return make_error(Errc::invalid_argument, "polynomial fit: " + std::to_string(x.size()) +
                                                   " x values but " + std::to_string(y.size()) +
