@@ -162,8 +162,7 @@ struct TurnKnob : LatchSettings {
       return why;
     }
     if (!(std::abs(axis_offset) >= 0.01) || !std::isfinite(axis_offset) ||
-        !(max_turn > 0.0 && max_turn < 0.5 * std::numbers::pi) ||
-        !(turn_rate > 0.0 && std::isfinite(turn_rate))) {
+        !(max_turn > 0.0 && max_turn < 0.5 * std::numbers::pi) || !positive(turn_rate)) {
       return "the knob needs |axis_offset| >= 0.01 m, 0 < max_turn < pi/2 and turn_rate > 0";
     }
     return nullptr;
