@@ -35,9 +35,9 @@ target_compile_features(forcesense INTERFACE cxx_std_20)
 target_link_libraries(forcesense INTERFACE Eigen3::Eigen)
 target_sources(forcesense INTERFACE FILE_SET HEADERS BASE_DIRS include FILES ${FORCESENSE_HEADERS})
 
-# Setup code (fits, calibration, identification) is header-only by default. forcesense::setup
-# compiles it once (src/*.cpp) for projects that call it from many translation units: linking it
-# defines FORCESENSE_COMPILED_SETUP for them, so the headers only declare those functions
+# Setup code (fits, calibration) is header-only by default. forcesense::setup compiles it once
+# (src/*.cpp) for projects that call it from many translation units: linking it defines
+# FORCESENSE_COMPILED_SETUP for them, so the headers declare its instantiations extern
 # (include/forcesense/config.hpp). Outside our own tree it is built only when something links it.
 option(FORCESENSE_BUILD_SETUP_LIBRARY "Build forcesense::setup, the setup code compiled once" ON)
 file(GLOB FORCESENSE_SETUP_SOURCES CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/src/*.cpp")
@@ -80,6 +80,10 @@ if(FORCESENSE_BUILD_TESTS OR FORCESENSE_BUILD_BENCHMARKS OR FORCESENSE_BUILD_EXA
   if(TARGET forcesense_setup)
     forcesense_set_warnings(forcesense_setup)
     forcesense_set_sanitizers(forcesense_setup)
+    # Sanitized, the tests' Monte Carlo fits would spend minutes at -O0 (tests/CMakeLists.txt).
+    if(FORCESENSE_SANITIZE)
+      set_source_files_properties(${FORCESENSE_SETUP_SOURCES} PROPERTIES COMPILE_OPTIONS -O1)
+    endif()
   endif()
 endif()
 

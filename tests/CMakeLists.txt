@@ -61,7 +61,7 @@ if(FORCESENSE_SANITIZE)
     world/fitting_montecarlo_test.cpp world/fitting_test.cpp sensors/calibration_test.cpp
     safety/observer_test.cpp safety/sensitivity_test.cpp isolation/payload_montecarlo_test.cpp
     isolation/collision_test.cpp isolation/friction_fit_test.cpp
-    signal/filters_drift_test.cpp signal/filters_exact_test.cpp support/compiled_fits.cpp
+    signal/filters_drift_test.cpp signal/filters_exact_test.cpp
     sim/cabinet_test.cpp realtime/collision_realtime_test.cpp reliability/per_cycle_property_test.cpp
     PROPERTIES COMPILE_OPTIONS -O1)
 endif()
@@ -89,14 +89,13 @@ if(TARGET forcesense_demo_tests AND TARGET cabinet_door_core)
   target_link_libraries(forcesense_demo_tests PRIVATE cabinet_door_core)
 endif()
 
-# The one copy of the fits that the world and sensors tests link to (support/compiled_fits.hpp).
-# Not in the real-time binary: its Eigen is compiled with EIGEN_RUNTIME_NO_MALLOC, this one not.
-add_library(forcesense_test_fits STATIC support/compiled_fits.cpp)
-forcesense_configure_target(forcesense_test_fits)
-target_include_directories(forcesense_test_fits PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# The fits' and calibration's own tests link the compiled setup library (forcesense::setup: one
+# copy of the fits instead of one per unity batch), so they test the library mode; every other
+# caller (tasks, sim, demos, examples, fuzzers) compiles the same templates header-only. Not in
+# the real-time binary: its Eigen is compiled with EIGEN_RUNTIME_NO_MALLOC, the library's not.
 foreach(area IN ITEMS world sensors)
   if(TARGET forcesense_${area}_tests)
-    target_link_libraries(forcesense_${area}_tests PRIVATE forcesense_test_fits)
+    target_link_libraries(forcesense_${area}_tests PRIVATE forcesense::setup)
   endif()
 endforeach()
 

@@ -14,6 +14,11 @@ endif()
 add_library(cabinet_door_core STATIC demo.cpp fault_trials.cpp)
 target_include_directories(cabinet_door_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cabinet_door_core PUBLIC forcesense_sim forcesense::forcesense)
+# The demo calls the circle fits: it links them compiled once (forcesense::setup) when the build
+# or the installed package has that library, which saves half of demo.cpp's compile time.
+if(TARGET forcesense::setup)
+  target_link_libraries(cabinet_door_core PUBLIC forcesense::setup)
+endif()
 if(FORCESENSE_SANITIZE)
   # Hundreds of thousands of IK steps per trial: optimised even in the sanitizer build.
   target_compile_options(cabinet_door_core PRIVATE -O2)

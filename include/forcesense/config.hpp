@@ -3,11 +3,12 @@
 /// `-ffast-math`, `FORCESENSE_ASSERT`, forced inlining of chain kernels, and the switch between
 /// header-only and compiled setup code.
 ///
-/// Setup code (fits, calibration, identification) is header-only by default: its definitions are
-/// `inline` and come with the headers. A project that calls it from many translation units can
-/// link the compiled library `forcesense::setup` instead, which defines `FORCESENSE_COMPILED_SETUP`
-/// for its users: the headers then declare the setup functions only, and their definitions are
-/// compiled once, in the library (the pattern of fmt's `FMT_HEADER_ONLY`). Per-cycle code is
+/// Setup code (fits, calibration) is header-only by default: its functions are templates over the
+/// range that holds their data (core/ranges.hpp), compiled only in the translation units that call
+/// them. A project that calls them from many translation units can link the compiled library
+/// `forcesense::setup` as well, which defines `FORCESENSE_COMPILED_SETUP` for its users: the
+/// headers then declare their instantiations `extern` and the library holds the one compiled copy
+/// (Pinocchio's explicit-instantiation pattern; fmt's `FMT_HEADER_ONLY` switch). Per-cycle code is
 /// always header-only.
 #pragma once
 
@@ -45,17 +46,23 @@
 #define FORCESENSE_DETAIL_INLINE
 #endif
 
-/// \brief 1 when the definitions of setup functions come with the headers (the default), 0 when
-/// they come from the compiled library `forcesense::setup`.
+/// \brief 1 when the setup templates are compiled in the translation units that call them (the
+/// default), 0 when their instantiations for `std::span` come from `forcesense::setup`.
 #if defined(FORCESENSE_COMPILED_SETUP) && !defined(FORCESENSE_BUILDING_SETUP)
 #define FORCESENSE_SETUP_HEADER_ONLY 0
 #else
 #define FORCESENSE_SETUP_HEADER_ONLY 1
 #endif
 
-/// \brief Linkage of a setup function: `inline` when header-only, external when compiled once.
-#if defined(FORCESENSE_COMPILED_SETUP) || defined(FORCESENSE_BUILDING_SETUP)
-#define FORCESENSE_SETUP_FN
+/// \brief Names one instantiation of a setup function template (the one that takes
+/// `std::span<const T>`, see core/ranges.hpp), written after its definition. In the build of
+/// `forcesense::setup` it is an explicit instantiation definition, compiled there once; for the
+/// library's users an explicit instantiation declaration (`extern template`), so their
+/// translation units link to that copy instead of compiling their own; header-only, nothing.
+#if defined(FORCESENSE_BUILDING_SETUP)
+#define FORCESENSE_SETUP_INSTANCE(...) template __VA_ARGS__;
+#elif defined(FORCESENSE_COMPILED_SETUP)
+#define FORCESENSE_SETUP_INSTANCE(...) extern template __VA_ARGS__;
 #else
-#define FORCESENSE_SETUP_FN inline
+#define FORCESENSE_SETUP_INSTANCE(...)
 #endif

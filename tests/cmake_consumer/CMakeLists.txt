@@ -51,9 +51,14 @@ if(NOT FORCESENSE_SANITIZE)
                                      -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
                                      -DFORCESENSE_CONSUMER_COMPILED=ON
                      --test-command ${CMAKE_CTEST_COMMAND} --output-on-failure)
+    # It compiles forcesense::setup's sources (one per module): two at once with Makefiles.
     set_tests_properties("install: consumer of the compiled setup library through add_subdirectory"
-                         PROPERTIES LABELS install)
+                         PROPERTIES LABELS install ENVIRONMENT MAKEFLAGS=-j2)
   endif()
+  # Each builds a project from scratch (15 to 80 s): start them first, beside the short tests,
+  # instead of leaving them for the end of a parallel run (CTest orders by COST).
+  get_directory_property(consumer_tests TESTS)
+  set_tests_properties(${consumer_tests} PROPERTIES COST 1000)
 endif()
 
 add_test(NAME "docs: the README usage example is examples/quickstart/main.cpp"

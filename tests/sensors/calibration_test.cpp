@@ -19,7 +19,6 @@
 #include <forcesense/sensors/calibration.hpp>
 
 #include "support/catch.hpp"
-#include "support/compiled_fits.hpp"
 #include "support/ft_probe.hpp"
 
 namespace {

@@ -23,7 +23,6 @@
 
 #include "support/budget.hpp"
 #include "support/catch.hpp"
-#include "support/compiled_fits.hpp"
 
 using Eigen::Vector2d;
 using forcesense::CircleFit;

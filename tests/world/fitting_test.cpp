@@ -20,7 +20,6 @@
 
 #include "support/catch.hpp"
 #include "support/checks.hpp"
-#include "support/compiled_fits.hpp"
 #include "support/numbers.hpp"
 
 using Catch::Matchers::WithinAbs;

@@ -17,7 +17,6 @@
 
 #include "support/catch.hpp"
 #include "support/checks.hpp"
-#include "support/compiled_fits.hpp"
 #include "support/definiteness.hpp"
 #include "support/numbers.hpp"
 

@@ -18,7 +18,6 @@
 #include <forcesense/world/model.hpp>
 
 #include "support/catch.hpp"
-#include "support/compiled_fits.hpp"
 #include "support/numbers.hpp"
 
 using Catch::Matchers::WithinAbs;

@@ -4,18 +4,21 @@
 ///
 /// Conventions, units and the degenerate-geometry rules: world/frames.hpp.
 ///
-/// The `vision_frame` overloads are templates only so that their bodies (one calls `fit_line`)
-/// are compiled where they are called; see "Why the fits are templates" in world/fit/common.hpp.
+/// The overload from cloud points, like the fits, takes any contiguous range of points; see
+/// "Inputs, and where the fits are compiled" in world/fit/common.hpp.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
+#include <concepts>
 #include <span>
 #include <string>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <forcesense/config.hpp>
+#include <forcesense/core/ranges.hpp>
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/core/status.hpp>
 #include <forcesense/detail/core/format.hpp>
@@ -75,11 +78,10 @@ struct VisionFrame {
 ///   `invalid_argument` for a negative `direction_sd` or `vertical_sd`; `degenerate` when
 ///   `options.up` or the direction is zero, or the sine of the line's angle to vertical,
 ///   `|d × up| / (|d| |up|)`, is below `options.min_sine_to_vertical` (nearly vertical line)
-template <class = void>
-Expected<VisionFrame> vision_frame(const Vector3& latch_point,
-                                   const Vector3& line_direction,
-                                   const Vector3& x_hint,
-                                   const VisionFrameOptions& options = {}) {
+inline Expected<VisionFrame> vision_frame(const Vector3& latch_point,
+                                          const Vector3& line_direction,
+                                          const Vector3& x_hint,
+                                          const VisionFrameOptions& options = {}) {
   constexpr const char* where = "vision_frame";
   if (!latch_point.allFinite() || !line_direction.allFinite() || !x_hint.allFinite() ||
       !options.up.allFinite() || !options.latch_covariance.allFinite() ||
@@ -135,11 +137,10 @@ Expected<VisionFrame> vision_frame(const Vector3& latch_point,
 /// \param[in] x_hint      a direction x should point along, world frame [-]
 /// \param[in] options     vertical, threshold and uncertainty settings
 /// \return as the direction overload, with `yaw_sd` and the heading variance filled in
-template <class = void>
-Expected<VisionFrame> vision_frame(const Vector3& latch_point,
-                                   const Line3Fit& line,
-                                   const Vector3& x_hint,
-                                   const VisionFrameOptions& options = {}) {
+inline Expected<VisionFrame> vision_frame(const Vector3& latch_point,
+                                          const Line3Fit& line,
+                                          const Vector3& x_hint,
+                                          const VisionFrameOptions& options = {}) {
   VisionFrameOptions direction_options = options;
   direction_options.direction_sd = 0.0;
   auto f = vision_frame(latch_point, line.direction, x_hint, direction_options);
@@ -168,17 +169,23 @@ Expected<VisionFrame> vision_frame(const Vector3& latch_point,
 /// \param[in] options      vertical, threshold and uncertainty settings
 /// \return as the fitted-line overload, or the errors of `fit_line` (too few, coincident,
 ///   collinear, non-finite points), prefixed with "vision_frame: "
-template <class = void>
+template <ContiguousRangeOf<Vector3> Points>
 Expected<VisionFrame> vision_frame(const Vector3& latch_point,
-                                   std::span<const Vector3> cloud_points,
+                                   const Points& cloud_points,
                                    const VisionFrameOptions& options = {}) {
-  FitOptions fit_options;
-  fit_options.point_sd = options.cloud_point_sd;
-  auto line = fit_line(cloud_points, {}, fit_options);
-  if (!line) {
-    return Error{line.error().code, "vision_frame: " + line.error().message};
+  if constexpr (!std::same_as<Points, std::span<const Vector3>>) {
+    return vision_frame(latch_point, std::span<const Vector3>(cloud_points), options);
+  } else {
+    FitOptions fit_options;
+    fit_options.point_sd = options.cloud_point_sd;
+    auto line = fit_line(cloud_points, {}, fit_options);
+    if (!line) {
+      return Error{line.error().code, "vision_frame: " + line.error().message};
+    }
+    return vision_frame(latch_point, *line, cloud_points.back() - cloud_points.front(), options);
   }
-  return vision_frame(latch_point, *line, cloud_points.back() - cloud_points.front(), options);
 }
+FORCESENSE_SETUP_INSTANCE(Expected<VisionFrame> vision_frame<std::span<const Vector3>>(
+    const Vector3&, const std::span<const Vector3>&, const VisionFrameOptions&))
 
 }  // namespace forcesense

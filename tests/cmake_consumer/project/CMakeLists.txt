@@ -27,6 +27,7 @@ add_executable(consumer main.cpp)
 # FORCESENSE_CONSUMER_COMPILED: the setup code comes compiled from forcesense::setup.
 if(FORCESENSE_CONSUMER_COMPILED)
   target_link_libraries(consumer PRIVATE forcesense::setup)
+  target_compile_definitions(consumer PRIVATE FORCESENSE_CONSUMER_COMPILED)
 else()
   target_link_libraries(consumer PRIVATE forcesense::forcesense)
 endif()

@@ -6,6 +6,12 @@
 
 #include <forcesense/forcesense.hpp>
 
+// Linking forcesense::setup must switch the headers to its compiled instantiations; then the
+// plane fit below links only if the library holds the one it declares extern.
+#if defined(FORCESENSE_CONSUMER_COMPILED) == FORCESENSE_SETUP_HEADER_ONLY
+#error "FORCESENSE_SETUP_HEADER_ONLY does not match how the consumer links forcesense"
+#endif
+
 int main() {
   namespace fs = forcesense;
   const fs::Wrench w{fs::Vector3(0.0, 0.0, -fs::units::from_lbf(1.0)), fs::Vector3::Zero()};

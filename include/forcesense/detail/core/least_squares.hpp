@@ -2,8 +2,8 @@
 /// \brief Internals of the fitting entry points (sensors/calibration.hpp, isolation/payload.hpp):
 /// one column-scaled, optionally row-weighted SVD least-squares solve that reports its condition
 /// number, the covariance factor, the leverages (for unbiased noise estimates) and the weakest
-/// parameter direction. Setup code only (allocates). Templates only to defer compiling Eigen's
-/// SVD to their callers.
+/// parameter direction. Setup code only (allocates). A template over Eigen's matrix expressions, so
+/// that the SVD is compiled only where it is called.
 #pragma once
 
 #include <cmath>
@@ -31,14 +31,14 @@ struct LeastSquares {
 /// Row weights `w` (inverse variances, > 0; empty: unweighted). Columns are scaled to unit norm
 /// before the SVD so that the condition number measures how independent the regressors are, not
 /// their units; a zero column gives an infinite condition number.
-template <class = void>
-LeastSquares least_squares(const Eigen::MatrixXd& A,
-                           const Eigen::VectorXd& y,
+template <class DerivedA, class DerivedY>
+LeastSquares least_squares(const Eigen::MatrixBase<DerivedA>& A,
+                           const Eigen::MatrixBase<DerivedY>& y,
                            const Eigen::VectorXd& w = Eigen::VectorXd()) {
   LeastSquares r;
   const bool weighted = w.size() != 0;
   const Eigen::VectorXd sw = weighted ? Eigen::VectorXd(w.cwiseSqrt()) : Eigen::VectorXd();
-  const Eigen::MatrixXd Aw = weighted ? Eigen::MatrixXd(sw.asDiagonal() * A) : A;
+  const Eigen::MatrixXd Aw = weighted ? Eigen::MatrixXd(sw.asDiagonal() * A) : Eigen::MatrixXd(A);
   const Eigen::Index n = A.cols();
   Eigen::VectorXd scale(n);
   for (Eigen::Index j = 0; j < n; ++j) {
@@ -56,7 +56,7 @@ LeastSquares least_squares(const Eigen::MatrixXd& A,
   for (Eigen::Index i = 0; i < sv.size(); ++i) {
     inv_sv2(i) = sv(i) > 0.0 ? 1.0 / (sv(i) * sv(i)) : 0.0;
   }
-  const Eigen::VectorXd yw = weighted ? Eigen::VectorXd(sw.asDiagonal() * y) : y;
+  const Eigen::VectorXd yw = weighted ? Eigen::VectorXd(sw.asDiagonal() * y) : Eigen::VectorXd(y);
   r.x = scale.asDiagonal() * svd.solve(yw);
   r.cov_factor = scale.asDiagonal() * svd.matrixV() * inv_sv2.asDiagonal() *
                  svd.matrixV().transpose() * scale.asDiagonal();

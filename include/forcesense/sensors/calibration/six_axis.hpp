@@ -9,9 +9,8 @@
 /// Setup code: it may allocate and returns `Expected<...>` whose error message says what to
 /// change; only the `apply`-style members of the calibration structs are per-cycle.
 ///
-/// The SVD-based forward model and clipping check are templates with one defaulted parameter only
-/// so that Eigen's SVD is compiled where they are called; see "Why the fits are templates" in
-/// world/fit/common.hpp.
+/// The SVD-based forward model and clipping check take the samples as any contiguous range, like
+/// the fits; see "Inputs, and where the fits are compiled" in world/fit/common.hpp.
 #pragma once
 
 #include <algorithm>
@@ -19,12 +18,14 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <span>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/SVD>
 
+#include <forcesense/core/ranges.hpp>
 #include <forcesense/core/spatial.hpp>
 #include <forcesense/core/statistics.hpp>
 #include <forcesense/core/status.hpp>
@@ -177,7 +178,7 @@ inline std::string direction_text(const Eigen::VectorXd& v) {
   return s + ")";
 }
 
-inline Status check_six_axis_samples(const std::vector<SixAxisLoadSample>& samples,
+inline Status check_six_axis_samples(std::span<const SixAxisLoadSample> samples,
                                      std::size_t needed,
                                      const char* what) {
   if (samples.size() < needed) {
@@ -209,7 +210,7 @@ inline std::string six_axis_percent(double fraction) {
 }
 
 /// Full scale per axis: the option's, or the largest |load| of the readings.
-inline Vector6 six_axis_full_scale(const std::vector<SixAxisLoadSample>& samples,
+inline Vector6 six_axis_full_scale(std::span<const SixAxisLoadSample> samples,
                                    const Vector6& option) {
   Vector6 fs = option;
   for (Eigen::Index j = 0; j < 6; ++j) {
@@ -240,8 +241,8 @@ struct SixAxisForward {
   int dof = 0;                             ///< used - 7
 };
 
-template <class = void>
-SixAxisForward six_axis_forward(const std::vector<SixAxisLoadSample>& samples,
+template <ContiguousRangeOf<SixAxisLoadSample> Samples>
+SixAxisForward six_axis_forward(const Samples& samples,
                                 const std::vector<char>& use,
                                 double count_resolution) {
   SixAxisForward m;
@@ -307,8 +308,8 @@ SixAxisForward six_axis_forward(const std::vector<SixAxisLoadSample>& samples,
 /// loads) and a channel that clips: `clip_run` or more readings at exactly its largest (or
 /// smallest) value whose loads, by the fit of the other readings, should read differently by
 /// more than 10 noise sigmas.
-template <class = void>
-Status check_six_axis_clipping(const std::vector<SixAxisLoadSample>& samples,
+template <ContiguousRangeOf<SixAxisLoadSample> Samples>
+Status check_six_axis_clipping(const Samples& samples,
                                const SixAxisFitOptions& options,
                                const char* what) {
   const std::size_t n = samples.size();

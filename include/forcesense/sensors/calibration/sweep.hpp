@@ -144,9 +144,9 @@ struct CalLocalFit {
   Eigen::Index count = 0;
 };
 
-template <class = void>
-bool cal_local_fit(const Eigen::VectorXd& x,
-                   const Eigen::VectorXd& y,
+template <class DerivedX, class DerivedY>
+bool cal_local_fit(const Eigen::MatrixBase<DerivedX>& x,
+                   const Eigen::MatrixBase<DerivedY>& y,
                    double x0,
                    double w,
                    int order,
@@ -213,9 +213,9 @@ struct CalSinusoidCheck {
 /// window of +-`w` (64 centres along the sweep) the mean residual must be within 4.5 standard
 /// errors of zero plus half a count step (quantisation without dither can bias a window's mean
 /// by that much).
-template <class = void>
-CalSinusoidCheck cal_sinusoid_check(const Eigen::VectorXd& x,
-                                    const Eigen::VectorXd& y,
+template <class DerivedX, class DerivedY>
+CalSinusoidCheck cal_sinusoid_check(const Eigen::MatrixBase<DerivedX>& x,
+                                    const Eigen::MatrixBase<DerivedY>& y,
                                     double w,
                                     double res) {
   const Eigen::Index n = x.size();

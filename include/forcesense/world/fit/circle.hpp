@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <concepts>
 #include <cstddef>
 #include <span>
 #include <string>
@@ -23,6 +24,8 @@
 #include <Eigen/QR>
 #include <Eigen/SVD>
 
+#include <forcesense/config.hpp>
+#include <forcesense/core/ranges.hpp>
 #include <forcesense/core/status.hpp>
 #include <forcesense/detail/core/format.hpp>
 #include <forcesense/world/fit/common.hpp>
@@ -147,8 +150,9 @@ inline bool algebraic_to_circle(const Eigen::Vector4d& a, Eigen::Vector2d& centr
 /// Pratt and Hyper: minimise aᵀMa subject to aᵀNa = 1 through the SVD of the data matrix
 /// X = U S Vᵀ, Y = V S Vᵀ, the eigenvector b of Y N⁻¹ Y with the smallest positive eigenvalue and
 /// a = Y⁻¹ b (Chernov's PrattSVD/HyperSVD; Al-Sharadqah and Chernov 2009, section 7).
-template <class = void>
-Eigen::Vector4d constrained_algebraic(const Eigen::MatrixXd& X, const Eigen::Matrix4d& Ninv) {
+template <class Derived>
+Eigen::Vector4d constrained_algebraic(const Eigen::MatrixBase<Derived>& X,
+                                      const Eigen::Matrix4d& Ninv) {
   // Three points give a 3 x 4 matrix; a zero row leaves XᵀX unchanged and gives four singular
   // values.
   Eigen::MatrixXd Xp = Eigen::MatrixXd::Zero(std::max<Eigen::Index>(X.rows(), 4), 4);
@@ -174,8 +178,8 @@ Eigen::Vector4d constrained_algebraic(const Eigen::MatrixXd& X, const Eigen::Mat
 }
 
 /// Algebraic circle fit of centred, scaled points u_i (RMS distance 1 from the origin).
-template <class = void>
-bool algebraic_circle(const std::vector<Eigen::Vector2d>& u,
+template <ContiguousRangeOf<Eigen::Vector2d> Points>
+bool algebraic_circle(const Points& u,
                       CircleMethod method,
                       Eigen::Vector2d& centre,
                       double& radius) {
@@ -234,8 +238,8 @@ bool algebraic_circle(const std::vector<Eigen::Vector2d>& u,
 
 /// Levenberg-Marquardt on the geometric residuals, in scaled coordinates (spread 1).
 /// Returns the number of iterations, or -1 when not converged, -2 when the radius ran away.
-template <class = void>
-int geometric_circle(const std::vector<Eigen::Vector2d>& u,
+template <ContiguousRangeOf<Eigen::Vector2d> Points>
+int geometric_circle(const Points& u,
                      Eigen::Vector2d& centre,
                      double& radius,
                      const CircleFitOptions& options) {
@@ -286,8 +290,8 @@ int geometric_circle(const std::vector<Eigen::Vector2d>& u,
 }
 
 /// Fills rms, sigma and covariance of a 2-D circle from its geometric residuals.
-template <class = void>
-Status circle_statistics(std::span<const Eigen::Vector2d> points, CircleFit& fit, double point_sd) {
+template <ContiguousRangeOf<Eigen::Vector2d> Points>
+Status circle_statistics(const Points& points, CircleFit& fit, double point_sd) {
   Eigen::VectorXd d;
   Eigen::MatrixXd J;
   circle_residuals(points, fit.centre, fit.radius, d, J);
@@ -332,84 +336,90 @@ Status circle_statistics(std::span<const Eigen::Vector2d> points, CircleFit& fit
 ///   s_2/s_1 of the centred points vs `collinear_ratio`; effectively straight: radius / RMS spread
 ///   vs `max_radius_ratio`), `not_converged` (LM hit `max_iterations`), `ill_conditioned` (the
 ///   residual Jacobian's smallest/largest singular value <= 1e-10).
-template <class = void>
-Expected<CircleFit> fit_circle(std::span<const Eigen::Vector2d> points,
+template <ContiguousRangeOf<Eigen::Vector2d> Points>
+Expected<CircleFit> fit_circle(const Points& points,
                                CircleMethod method = CircleMethod::geometric,
                                const CircleFitOptions& options = {}) {
-  const std::string what = std::string("circle fit (") + to_string(method) + ")";
-  if (!(std::isfinite(options.point_sd) && options.point_sd >= 0.0) ||
-      !(options.coincident_tolerance >= 0.0) || !(options.collinear_ratio >= 0.0) ||
-      !(options.max_radius_ratio > 1.0) || options.max_iterations < 1 ||
-      !(options.step_tolerance > 0.0)) {
-    return make_error(Errc::invalid_argument,
-                      what +
-                          ": options need point_sd >= 0, coincident_tolerance >= 0, "
-                          "collinear_ratio >= 0, max_radius_ratio > 1, max_iterations >= 1, "
-                          "step_tolerance > 0");
-  }
-  auto m = detail::fit_moments<2>(points, {}, what.c_str());
-  if (!m) {
-    return m.error();
-  }
-  if (Status s = detail::check_fit_count(m->count, 3, 3, 1, options.point_sd, what.c_str()); !s) {
-    return s.error();
-  }
-  if (Status s = detail::check_spread(*m, options.coincident_tolerance, what.c_str()); !s) {
-    return s.error();
-  }
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig;  // closed form (see isolate_collision)
-  eig.computeDirect(m->scatter);
-  const double ratio =
-      std::sqrt(std::max(0.0, eig.eigenvalues()(0))) / std::sqrt(eig.eigenvalues()(1));
-  if (!(ratio >= options.collinear_ratio)) {
-    return make_error(
-        Errc::degenerate,
-        what + ": the points are collinear (s2/s1 = " + detail::format_number<3>(ratio) +
-            " < collinear_ratio " + detail::format_number<3>(options.collinear_ratio) + ")");
-  }
-  const double scale = std::sqrt(m->scatter.trace() / m->weight_sum);
-  std::vector<Eigen::Vector2d> u(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    u[i] = (points[i] - m->centroid) / scale;
-  }
-  Eigen::Vector2d c = Eigen::Vector2d::Zero();
-  double r = 0.0;
-  const CircleMethod algebraic = method == CircleMethod::geometric ? CircleMethod::hyper : method;
-  const bool ok = detail::algebraic_circle(u, algebraic, c, r);
-  if (!ok || !(r <= options.max_radius_ratio)) {
-    return make_error(Errc::degenerate,
-                      what + ": the points are effectively straight (radius / RMS spread = " +
-                          (ok ? detail::format_number<3>(r) : std::string("inf")) +
-                          " > max_radius_ratio " +
-                          detail::format_number<3>(options.max_radius_ratio) + ")");
-  }
-  int iterations = 0;
-  if (method == CircleMethod::geometric) {
-    iterations = detail::geometric_circle(u, c, r, options);
-    if (iterations == -2) {
+  if constexpr (!std::same_as<Points, std::span<const Eigen::Vector2d>>) {
+    return fit_circle(std::span<const Eigen::Vector2d>(points), method, options);
+  } else {
+    const std::string what = std::string("circle fit (") + to_string(method) + ")";
+    if (!(std::isfinite(options.point_sd) && options.point_sd >= 0.0) ||
+        !(options.coincident_tolerance >= 0.0) || !(options.collinear_ratio >= 0.0) ||
+        !(options.max_radius_ratio > 1.0) || options.max_iterations < 1 ||
+        !(options.step_tolerance > 0.0)) {
+      return make_error(Errc::invalid_argument,
+                        what +
+                            ": options need point_sd >= 0, coincident_tolerance >= 0, "
+                            "collinear_ratio >= 0, max_radius_ratio > 1, max_iterations >= 1, "
+                            "step_tolerance > 0");
+    }
+    auto m = detail::fit_moments<2>(points, {}, what.c_str());
+    if (!m) {
+      return m.error();
+    }
+    if (Status s = detail::check_fit_count(m->count, 3, 3, 1, options.point_sd, what.c_str()); !s) {
+      return s.error();
+    }
+    if (Status s = detail::check_spread(*m, options.coincident_tolerance, what.c_str()); !s) {
+      return s.error();
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig;  // closed form (see isolate_collision)
+    eig.computeDirect(m->scatter);
+    const double ratio =
+        std::sqrt(std::max(0.0, eig.eigenvalues()(0))) / std::sqrt(eig.eigenvalues()(1));
+    if (!(ratio >= options.collinear_ratio)) {
+      return make_error(
+          Errc::degenerate,
+          what + ": the points are collinear (s2/s1 = " + detail::format_number<3>(ratio) +
+              " < collinear_ratio " + detail::format_number<3>(options.collinear_ratio) + ")");
+    }
+    const double scale = std::sqrt(m->scatter.trace() / m->weight_sum);
+    std::vector<Eigen::Vector2d> u(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      u[i] = (points[i] - m->centroid) / scale;
+    }
+    Eigen::Vector2d c = Eigen::Vector2d::Zero();
+    double r = 0.0;
+    const CircleMethod algebraic = method == CircleMethod::geometric ? CircleMethod::hyper : method;
+    const bool ok = detail::algebraic_circle(u, algebraic, c, r);
+    if (!ok || !(r <= options.max_radius_ratio)) {
       return make_error(Errc::degenerate,
-                        what + ": the orthogonal-distance fit ran to radius / RMS spread = " +
-                            detail::format_number<3>(r) + " > max_radius_ratio " +
-                            detail::format_number<3>(options.max_radius_ratio) +
-                            "; the points are effectively straight");
+                        what + ": the points are effectively straight (radius / RMS spread = " +
+                            (ok ? detail::format_number<3>(r) : std::string("inf")) +
+                            " > max_radius_ratio " +
+                            detail::format_number<3>(options.max_radius_ratio) + ")");
     }
-    if (iterations < 0) {
-      return make_error(Errc::not_converged, what + ": Levenberg-Marquardt did not converge in " +
-                                                 std::to_string(options.max_iterations) +
-                                                 " iterations");
+    int iterations = 0;
+    if (method == CircleMethod::geometric) {
+      iterations = detail::geometric_circle(u, c, r, options);
+      if (iterations == -2) {
+        return make_error(Errc::degenerate,
+                          what + ": the orthogonal-distance fit ran to radius / RMS spread = " +
+                              detail::format_number<3>(r) + " > max_radius_ratio " +
+                              detail::format_number<3>(options.max_radius_ratio) +
+                              "; the points are effectively straight");
+      }
+      if (iterations < 0) {
+        return make_error(Errc::not_converged, what + ": Levenberg-Marquardt did not converge in " +
+                                                   std::to_string(options.max_iterations) +
+                                                   " iterations");
+      }
     }
+    CircleFit fit;
+    fit.centre = m->centroid + scale * c;
+    fit.radius = scale * r;
+    fit.method = method;
+    fit.iterations = iterations;
+    fit.count = m->count;
+    if (Status s = detail::circle_statistics(points, fit, options.point_sd); !s) {
+      return s.error();
+    }
+    return fit;
   }
-  CircleFit fit;
-  fit.centre = m->centroid + scale * c;
-  fit.radius = scale * r;
-  fit.method = method;
-  fit.iterations = iterations;
-  fit.count = m->count;
-  if (Status s = detail::circle_statistics(points, fit, options.point_sd); !s) {
-    return s.error();
-  }
-  return fit;
 }
+FORCESENSE_SETUP_INSTANCE(Expected<CircleFit> fit_circle<std::span<const Eigen::Vector2d>>(
+    const std::span<const Eigen::Vector2d>&, CircleMethod, const CircleFitOptions&))
 
 /// \brief Circle in 3-D: `fit_plane` first, then the 2-D `fit_circle` of the points projected
 /// into the plane's `basis`.
@@ -421,45 +431,51 @@ Expected<CircleFit> fit_circle(std::span<const Eigen::Vector2d> points,
 /// \param[in] method the 2-D estimator used in the plane
 /// \param[in] options as for the 2-D fit; `collinear_ratio` also guards the plane fit
 /// \return the circle, or the errors of `fit_plane` and the 2-D `fit_circle`.
-template <class = void>
-Expected<Circle3Fit> fit_circle(std::span<const Eigen::Vector3d> points,
+template <ContiguousRangeOf<Eigen::Vector3d> Points>
+Expected<Circle3Fit> fit_circle(const Points& points,
                                 CircleMethod method = CircleMethod::geometric,
                                 const CircleFitOptions& options = {}) {
-  FitOptions plane_options;
-  plane_options.point_sd = options.point_sd;
-  plane_options.coincident_tolerance = options.coincident_tolerance;
-  plane_options.singular_ratio_threshold = std::min(options.collinear_ratio, 0.5);
-  auto plane = fit_plane(points, {}, plane_options);
-  if (!plane) {
-    return Error{plane.code(), "3-D circle fit: " + plane.error().message};
+  if constexpr (!std::same_as<Points, std::span<const Eigen::Vector3d>>) {
+    return fit_circle(std::span<const Eigen::Vector3d>(points), method, options);
+  } else {
+    FitOptions plane_options;
+    plane_options.point_sd = options.point_sd;
+    plane_options.coincident_tolerance = options.coincident_tolerance;
+    plane_options.singular_ratio_threshold = std::min(options.collinear_ratio, 0.5);
+    auto plane = fit_plane(points, {}, plane_options);
+    if (!plane) {
+      return Error{plane.code(), "3-D circle fit: " + plane.error().message};
+    }
+    std::vector<Eigen::Vector2d> q(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      q[i] = plane->basis.transpose() * (points[i] - plane->point);
+    }
+    auto circle = fit_circle(q, method, options);
+    if (!circle) {
+      return Error{circle.code(), "3-D circle fit: " + circle.error().message};
+    }
+    Circle3Fit fit;
+    fit.plane = *plane;
+    fit.in_plane = *circle;
+    fit.normal = plane->normal;
+    fit.radius = circle->radius;
+    fit.centre = plane->point + plane->basis * circle->centre;
+    double sum = 0.0;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const double h = plane->signed_distance(points[i]);
+      const double d = (q[i] - circle->centre).norm() - circle->radius;
+      sum += h * h + d * d;
+    }
+    fit.rms = std::sqrt(sum / static_cast<double>(points.size()));
+    const Eigen::Vector2d x = circle->centre;
+    const double var_n = plane->covariance(0, 0) + plane->covariance(1, 1) * x(0) * x(0) +
+                         plane->covariance(2, 2) * x(1) * x(1);
+    fit.centre_covariance = plane->basis * circle->centre_covariance() * plane->basis.transpose() +
+                            var_n * plane->normal * plane->normal.transpose();
+    return fit;
   }
-  std::vector<Eigen::Vector2d> q(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    q[i] = plane->basis.transpose() * (points[i] - plane->point);
-  }
-  auto circle = fit_circle(q, method, options);
-  if (!circle) {
-    return Error{circle.code(), "3-D circle fit: " + circle.error().message};
-  }
-  Circle3Fit fit;
-  fit.plane = *plane;
-  fit.in_plane = *circle;
-  fit.normal = plane->normal;
-  fit.radius = circle->radius;
-  fit.centre = plane->point + plane->basis * circle->centre;
-  double sum = 0.0;
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    const double h = plane->signed_distance(points[i]);
-    const double d = (q[i] - circle->centre).norm() - circle->radius;
-    sum += h * h + d * d;
-  }
-  fit.rms = std::sqrt(sum / static_cast<double>(points.size()));
-  const Eigen::Vector2d x = circle->centre;
-  const double var_n = plane->covariance(0, 0) + plane->covariance(1, 1) * x(0) * x(0) +
-                       plane->covariance(2, 2) * x(1) * x(1);
-  fit.centre_covariance = plane->basis * circle->centre_covariance() * plane->basis.transpose() +
-                          var_n * plane->normal * plane->normal.transpose();
-  return fit;
 }
+FORCESENSE_SETUP_INSTANCE(Expected<Circle3Fit> fit_circle<std::span<const Eigen::Vector3d>>(
+    const std::span<const Eigen::Vector3d>&, CircleMethod, const CircleFitOptions&))
 
 }  // namespace forcesense

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <concepts>
 #include <cstddef>
 #include <numbers>
 #include <span>
@@ -16,6 +17,8 @@
 #include <Eigen/Core>
 #include <Eigen/SVD>
 
+#include <forcesense/config.hpp>
+#include <forcesense/core/ranges.hpp>
 #include <forcesense/core/status.hpp>
 #include <forcesense/detail/core/format.hpp>
 #include <forcesense/world/fit/circle.hpp>
@@ -116,8 +119,8 @@ inline void prior_residuals(std::span<const Eigen::Vector2d> points,
 }
 
 /// Levenberg-Marquardt for the prior fit; returns iterations or -1 when not converged.
-template <class = void>
-int prior_lm(std::span<const Eigen::Vector2d> points,
+template <ContiguousRangeOf<Eigen::Vector2d> Points>
+int prior_lm(const Points& points,
              const CirclePrior& prior,
              double phi0,
              double sigma_p,
@@ -221,142 +224,150 @@ int prior_lm(std::span<const Eigen::Vector2d> points,
 ///   (every point within `coincident_tolerance` of p0; or the path is effectively straight:
 ///   radius / RMS distance of the points from p0 above `max_radius_ratio`), `not_converged`,
 ///   `ill_conditioned` (the posterior Jacobian's smallest/largest singular value <= 1e-10).
-template <class = void>
-Expected<PriorCircleFit> fit_circle_with_prior(std::span<const Eigen::Vector2d> points,
+template <ContiguousRangeOf<Eigen::Vector2d> Points>
+Expected<PriorCircleFit> fit_circle_with_prior(const Points& points,
                                                const CirclePrior& prior,
                                                const CircleFitOptions& options = {}) {
-  const std::string what = "circle fit with prior";
-  if (!prior.point.allFinite() || !prior.direction.allFinite() || !prior.facing.allFinite() ||
-      !std::isfinite(prior.direction_sd) || !std::isfinite(prior.point_sd)) {
-    return make_error(Errc::not_finite, what + ": the prior holds NaN or Inf");
-  }
-  if (!(prior.direction.norm() > 0.0) || !(prior.facing.norm() > 0.0) ||
-      !(prior.direction_sd > 0.0) || !(prior.point_sd >= 0.0) ||
-      !(std::isfinite(options.point_sd) && options.point_sd >= 0.0) ||
-      !(options.max_radius_ratio > 1.0) || options.max_iterations < 1 ||
-      !(options.step_tolerance > 0.0)) {
-    return make_error(Errc::invalid_argument,
-                      what +
-                          ": needs non-zero direction and facing, direction_sd > 0, "
-                          "point_sd >= 0, and valid options");
-  }
-  auto m = detail::fit_moments<2>(points, {}, what.c_str());
-  if (!m) {
-    return m.error();
-  }
-  if (Status s = detail::check_fit_count(m->count, 2, 2, 1, options.point_sd, what.c_str()); !s) {
-    return s.error();
-  }
-  double length2 = 0.0;
-  for (const auto& p : points) {
-    length2 += (p - prior.point).squaredNorm();
-  }
-  const double length = std::sqrt(length2 / static_cast<double>(points.size()));
-  if (!(length > options.coincident_tolerance)) {
-    return make_error(Errc::degenerate,
-                      what + ": the points coincide with the latch point (RMS distance " +
-                          detail::format_number<3>(length) + " m <= coincident_tolerance " +
-                          detail::format_number<3>(options.coincident_tolerance) + " m)");
-  }
-  const double phi0 = std::atan2(prior.direction.y(), prior.direction.x());
-  const bool free_point = prior.point_sd > 0.0;
-  detail::PriorState x;
-  x.phi = phi0;
-  {
-    const Eigen::Vector2d u(std::cos(phi0), std::sin(phi0));
-    double num = 0.0;
-    double den = 0.0;
+  if constexpr (!std::same_as<Points, std::span<const Eigen::Vector2d>>) {
+    return fit_circle_with_prior(std::span<const Eigen::Vector2d>(points), prior, options);
+  } else {
+    const std::string what = "circle fit with prior";
+    if (!prior.point.allFinite() || !prior.direction.allFinite() || !prior.facing.allFinite() ||
+        !std::isfinite(prior.direction_sd) || !std::isfinite(prior.point_sd)) {
+      return make_error(Errc::not_finite, what + ": the prior holds NaN or Inf");
+    }
+    if (!(prior.direction.norm() > 0.0) || !(prior.facing.norm() > 0.0) ||
+        !(prior.direction_sd > 0.0) || !(prior.point_sd >= 0.0) ||
+        !(std::isfinite(options.point_sd) && options.point_sd >= 0.0) ||
+        !(options.max_radius_ratio > 1.0) || options.max_iterations < 1 ||
+        !(options.step_tolerance > 0.0)) {
+      return make_error(Errc::invalid_argument,
+                        what +
+                            ": needs non-zero direction and facing, direction_sd > 0, "
+                            "point_sd >= 0, and valid options");
+    }
+    auto m = detail::fit_moments<2>(points, {}, what.c_str());
+    if (!m) {
+      return m.error();
+    }
+    if (Status s = detail::check_fit_count(m->count, 2, 2, 1, options.point_sd, what.c_str()); !s) {
+      return s.error();
+    }
+    double length2 = 0.0;
     for (const auto& p : points) {
-      const Eigen::Vector2d q = p - prior.point;
-      num += 2.0 * q.squaredNorm() * q.dot(u);
-      den += q.squaredNorm() * q.squaredNorm();
+      length2 += (p - prior.point).squaredNorm();
     }
-    x.kappa = num / den;
-  }
-  const detail::PriorState start = x;
-  const auto n_points = static_cast<Eigen::Index>(points.size());
-  const double n = static_cast<double>(points.size());
-  const bool estimate = !(options.point_sd > 0.0);
-  // Starting σ_p small makes the first pass a data-dominated fit, whose residuals then give σ_p.
-  double sigma_p = estimate ? 1e-3 * length : options.point_sd;
-  int iterations = 0;
-  Eigen::VectorXd e;
-  Eigen::MatrixXd J;
-  for (int pass = 0; pass < (estimate ? 6 : 1); ++pass) {
-    x = start;
-    iterations = detail::prior_lm(points, prior, phi0, sigma_p, length, free_point, x, options);
-    if (iterations < 0) {
-      return make_error(Errc::not_converged, what + ": Levenberg-Marquardt did not converge in " +
-                                                 std::to_string(options.max_iterations) +
-                                                 " iterations");
+    const double length = std::sqrt(length2 / static_cast<double>(points.size()));
+    if (!(length > options.coincident_tolerance)) {
+      return make_error(Errc::degenerate,
+                        what + ": the points coincide with the latch point (RMS distance " +
+                            detail::format_number<3>(length) + " m <= coincident_tolerance " +
+                            detail::format_number<3>(options.coincident_tolerance) + " m)");
     }
-    detail::prior_residuals(points, prior, phi0, sigma_p, x, free_point, e, J);
-    if (!estimate) {
-      break;
+    const double phi0 = std::atan2(prior.direction.y(), prior.direction.x());
+    const bool free_point = prior.point_sd > 0.0;
+    detail::PriorState x;
+    x.phi = phi0;
+    {
+      const Eigen::Vector2d u(std::cos(phi0), std::sin(phi0));
+      double num = 0.0;
+      double den = 0.0;
+      for (const auto& p : points) {
+        const Eigen::Vector2d q = p - prior.point;
+        num += 2.0 * q.squaredNorm() * q.dot(u);
+        den += q.squaredNorm() * q.squaredNorm();
+      }
+      x.kappa = num / den;
     }
-    const double next = sigma_p * e.head(n_points).norm() / std::sqrt(n - 2.0);
-    if (!(next > 0.0) || std::abs(next - sigma_p) <= 0.01 * sigma_p) {
-      break;  // self-consistent (or an exact fit, where the prior alone sets the spread)
+    const detail::PriorState start = x;
+    const auto n_points = static_cast<Eigen::Index>(points.size());
+    const double n = static_cast<double>(points.size());
+    const bool estimate = !(options.point_sd > 0.0);
+    // Starting σ_p small makes the first pass a data-dominated fit, whose residuals then give σ_p.
+    double sigma_p = estimate ? 1e-3 * length : options.point_sd;
+    int iterations = 0;
+    Eigen::VectorXd e;
+    Eigen::MatrixXd J;
+    for (int pass = 0; pass < (estimate ? 6 : 1); ++pass) {
+      x = start;
+      iterations = detail::prior_lm(points, prior, phi0, sigma_p, length, free_point, x, options);
+      if (iterations < 0) {
+        return make_error(Errc::not_converged, what + ": Levenberg-Marquardt did not converge in " +
+                                                   std::to_string(options.max_iterations) +
+                                                   " iterations");
+      }
+      detail::prior_residuals(points, prior, phi0, sigma_p, x, free_point, e, J);
+      if (!estimate) {
+        break;
+      }
+      const double next = sigma_p * e.head(n_points).norm() / std::sqrt(n - 2.0);
+      if (!(next > 0.0) || std::abs(next - sigma_p) <= 0.01 * sigma_p) {
+        break;  // self-consistent (or an exact fit, where the prior alone sets the spread)
+      }
+      sigma_p = next;
     }
-    sigma_p = next;
+    const double radius = 1.0 / std::abs(x.kappa);
+    if (!(radius <= options.max_radius_ratio * length)) {
+      return make_error(Errc::degenerate,
+                        what +
+                            ": the path is effectively straight (radius / RMS distance from the "
+                            "latch point = " +
+                            (std::isfinite(radius) ? detail::format_number<3>(radius / length)
+                                                   : std::string("inf")) +
+                            " > max_radius_ratio " +
+                            detail::format_number<3>(options.max_radius_ratio) + ")");
+    }
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeThinV);
+    const Eigen::VectorXd sv = svd.singularValues();
+    if (!(sv(sv.size() - 1) > 1e-10 * sv(0))) {
+      return make_error(Errc::ill_conditioned,
+                        what +
+                            ": the posterior Jacobian is singular (smallest/largest singular "
+                            "value " +
+                            detail::format_number<3>(sv(sv.size() - 1) / sv(0)) + " <= 1e-10)");
+    }
+    const Eigen::MatrixXd Vs = svd.matrixV() * sv.cwiseInverse().asDiagonal();
+    const Eigen::MatrixXd P = Vs * Vs.transpose();  // posterior covariance of (κ, φ[, δ])
+    const Eigen::Vector2d u(std::cos(x.phi), std::sin(x.phi));
+    const Eigen::Vector2d u_perp(-u.y(), u.x());
+    // (cx, cy, r) as functions of (κ, φ, δ).
+    Eigen::MatrixXd G = Eigen::MatrixXd::Zero(3, P.rows());
+    G.block<2, 1>(0, 0) = -u / (x.kappa * x.kappa);
+    G.block<2, 1>(0, 1) = u_perp / x.kappa;
+    G(2, 0) = -(x.kappa > 0.0 ? 1.0 : -1.0) / (x.kappa * x.kappa);
+    if (free_point) {
+      G.block<2, 2>(0, 2) = Eigen::Matrix2d::Identity();
+    }
+    PriorCircleFit fit;
+    fit.point = prior.point + x.delta;
+    fit.circle.centre = fit.point + u / x.kappa;
+    fit.circle.radius = radius;
+    fit.circle.method = CircleMethod::geometric;
+    fit.circle.iterations = iterations;
+    fit.circle.count = m->count;
+    fit.circle.sigma = sigma_p;
+    double rss = 0.0;
+    for (const auto& p : points) {
+      const double d = (p - fit.circle.centre).norm() - radius;
+      rss += d * d;
+    }
+    fit.circle.rms = std::sqrt(rss / n);
+    fit.circle.covariance = G * P * G.transpose();
+    fit.circle.covariance =
+        0.5 * (fit.circle.covariance + fit.circle.covariance.transpose()).eval();
+    const Eigen::Vector2d u0(std::cos(phi0), std::sin(phi0));
+    fit.signed_radius = (fit.circle.centre - fit.point).dot(u0) > 0.0 ? radius : -radius;
+    fit.angle = x.phi;
+    const Eigen::Vector2d to_centre = fit.circle.centre - fit.point;
+    const double cross = prior.facing.x() * to_centre.y() - prior.facing.y() * to_centre.x();
+    fit.side = cross > 0.0 ? HingeSide::left : HingeSide::right;
+    fit.side_sigmas = std::abs(x.kappa) / std::sqrt(std::max(P(0, 0), 1e-300));
+    fit.prior_residual = std::remainder(x.phi - phi0, 2.0 * std::numbers::pi) / prior.direction_sd;
+    return fit;
   }
-  const double radius = 1.0 / std::abs(x.kappa);
-  if (!(radius <= options.max_radius_ratio * length)) {
-    return make_error(Errc::degenerate,
-                      what +
-                          ": the path is effectively straight (radius / RMS distance from the "
-                          "latch point = " +
-                          (std::isfinite(radius) ? detail::format_number<3>(radius / length)
-                                                 : std::string("inf")) +
-                          " > max_radius_ratio " +
-                          detail::format_number<3>(options.max_radius_ratio) + ")");
-  }
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeThinV);
-  const Eigen::VectorXd sv = svd.singularValues();
-  if (!(sv(sv.size() - 1) > 1e-10 * sv(0))) {
-    return make_error(Errc::ill_conditioned,
-                      what +
-                          ": the posterior Jacobian is singular (smallest/largest singular "
-                          "value " +
-                          detail::format_number<3>(sv(sv.size() - 1) / sv(0)) + " <= 1e-10)");
-  }
-  const Eigen::MatrixXd Vs = svd.matrixV() * sv.cwiseInverse().asDiagonal();
-  const Eigen::MatrixXd P = Vs * Vs.transpose();  // posterior covariance of (κ, φ[, δ])
-  const Eigen::Vector2d u(std::cos(x.phi), std::sin(x.phi));
-  const Eigen::Vector2d u_perp(-u.y(), u.x());
-  // (cx, cy, r) as functions of (κ, φ, δ).
-  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(3, P.rows());
-  G.block<2, 1>(0, 0) = -u / (x.kappa * x.kappa);
-  G.block<2, 1>(0, 1) = u_perp / x.kappa;
-  G(2, 0) = -(x.kappa > 0.0 ? 1.0 : -1.0) / (x.kappa * x.kappa);
-  if (free_point) {
-    G.block<2, 2>(0, 2) = Eigen::Matrix2d::Identity();
-  }
-  PriorCircleFit fit;
-  fit.point = prior.point + x.delta;
-  fit.circle.centre = fit.point + u / x.kappa;
-  fit.circle.radius = radius;
-  fit.circle.method = CircleMethod::geometric;
-  fit.circle.iterations = iterations;
-  fit.circle.count = m->count;
-  fit.circle.sigma = sigma_p;
-  double rss = 0.0;
-  for (const auto& p : points) {
-    const double d = (p - fit.circle.centre).norm() - radius;
-    rss += d * d;
-  }
-  fit.circle.rms = std::sqrt(rss / n);
-  fit.circle.covariance = G * P * G.transpose();
-  fit.circle.covariance = 0.5 * (fit.circle.covariance + fit.circle.covariance.transpose()).eval();
-  const Eigen::Vector2d u0(std::cos(phi0), std::sin(phi0));
-  fit.signed_radius = (fit.circle.centre - fit.point).dot(u0) > 0.0 ? radius : -radius;
-  fit.angle = x.phi;
-  const Eigen::Vector2d to_centre = fit.circle.centre - fit.point;
-  const double cross = prior.facing.x() * to_centre.y() - prior.facing.y() * to_centre.x();
-  fit.side = cross > 0.0 ? HingeSide::left : HingeSide::right;
-  fit.side_sigmas = std::abs(x.kappa) / std::sqrt(std::max(P(0, 0), 1e-300));
-  fit.prior_residual = std::remainder(x.phi - phi0, 2.0 * std::numbers::pi) / prior.direction_sd;
-  return fit;
 }
+FORCESENSE_SETUP_INSTANCE(
+    Expected<PriorCircleFit> fit_circle_with_prior<std::span<const Eigen::Vector2d>>(
+        const std::span<const Eigen::Vector2d>&, const CirclePrior&, const CircleFitOptions&))
 
 }  // namespace forcesense

@@ -19,14 +19,15 @@
 /// input (too few points, coincident, collinear, non-finite values, negative weights) gives an
 /// error whose message names the measure that failed and its threshold; no fit returns NaN.
 ///
-/// \par Why the fits are templates
-/// Each fit, and each helper that uses one of Eigen's decompositions, is a function template
-/// with one defaulted, unused parameter (`template <class = void>`), called as an ordinary
-/// function. Its body is then compiled only in the translation units that call it: including the
-/// fits costs GCC 12 about 3 s per translation unit (mostly Eigen's own headers) instead of 30 s.
-/// Helpers without a decomposition (the residual functions, the data checks) are plain inline
-/// functions: they add nothing measurable. A project that calls a fit from many files can compile
-/// it once with an explicit instantiation (tests/support/compiled_fits.hpp shows how).
+/// \par Inputs, and where the fits are compiled
+/// Every fit takes its points as any contiguous range (`ContiguousRangeOf`, core/ranges.hpp:
+/// `std::vector`, `std::array`, `std::span`, a C array) and forwards it to its instantiation for
+/// `std::span<const T>`, which holds the algorithm. As templates, the fits are compiled only in
+/// the translation units that call them: including all of them costs GCC 12 about 3 s per
+/// translation unit (mostly Eigen's own headers) instead of the 30 s of compiling every
+/// decomposition. A project that calls them from many files links `forcesense::setup`, which holds
+/// the span instantiations compiled once (config.hpp). Helpers without a decomposition (the
+/// residual functions, the data checks) are plain inline functions: they add nothing measurable.
 #pragma once
 
 #include <algorithm>

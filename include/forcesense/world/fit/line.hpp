@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <concepts>
 #include <cstddef>
 #include <span>
 #include <string>
@@ -12,6 +13,8 @@
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 
+#include <forcesense/config.hpp>
+#include <forcesense/core/ranges.hpp>
 #include <forcesense/core/status.hpp>
 #include <forcesense/detail/core/format.hpp>
 #include <forcesense/world/fit/common.hpp>
@@ -86,57 +89,63 @@ struct Line3Fit {
 ///   `invalid_argument` (weight count, negative weight, bad options), `too_few_samples`,
 ///   `degenerate` (coincident points: RMS spread vs `coincident_tolerance`; no preferred
 ///   direction: (s_1 - s_2)/s_1 of the centred singular values vs `singular_ratio_threshold`).
-template <class = void>
-Expected<Line2Fit> fit_line(std::span<const Eigen::Vector2d> points,
+template <ContiguousRangeOf<Eigen::Vector2d> Points>
+Expected<Line2Fit> fit_line(const Points& points,
                             std::span<const double> weights = {},
                             const FitOptions& options = {}) {
-  constexpr const char* what = "2-D line fit";
-  if (Status s = detail::check_fit_options(options, what); !s) {
-    return s.error();
+  if constexpr (!std::same_as<Points, std::span<const Eigen::Vector2d>>) {
+    return fit_line(std::span<const Eigen::Vector2d>(points), weights, options);
+  } else {
+    constexpr const char* what = "2-D line fit";
+    if (Status s = detail::check_fit_options(options, what); !s) {
+      return s.error();
+    }
+    auto m = detail::fit_moments<2>(points, weights, what);
+    if (!m) {
+      return m.error();
+    }
+    if (Status s = detail::check_fit_count(m->count, 2, 2, 1, options.point_sd, what); !s) {
+      return s.error();
+    }
+    if (Status s = detail::check_spread(*m, options.coincident_tolerance, what); !s) {
+      return s.error();
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig;  // closed form (see isolate_collision)
+    eig.computeDirect(m->scatter);
+    const double l2 = std::max(0.0, eig.eigenvalues()(0));
+    const double l1 = eig.eigenvalues()(1);
+    const double s1 = std::sqrt(l1);
+    const double gap = (s1 - std::sqrt(l2)) / s1;
+    if (!(gap >= options.singular_ratio_threshold) || !(l1 > l2)) {
+      return make_error(Errc::degenerate,
+                        std::string(what) +
+                            ": the points have no preferred direction ((s1 - s2)/s1 = " +
+                            detail::format_number<3>(gap) + " < singular_ratio_threshold " +
+                            detail::format_number<3>(options.singular_ratio_threshold) + ")");
+    }
+    Line2Fit fit;
+    fit.point = m->centroid;
+    fit.direction = eig.eigenvectors().col(1).normalized();
+    fit.normal = Eigen::Vector2d(-fit.direction.y(), fit.direction.x());
+    fit.count = m->count;
+    const double rss =
+        detail::weighted_rss<2, 1>(points, weights, m->centroid, fit.normal, m->weight_scale);
+    fit.rms = std::sqrt(rss / m->weight_sum);
+    fit.r_squared = 1.0 - rss / m->scatter.trace();
+    const double dof = static_cast<double>(m->count) - 2.0;
+    const double var = detail::fit_variance(options.point_sd, rss, dof, m->weight_scale);
+    fit.sigma = std::sqrt(var * m->weight_scale);
+    fit.dof = detail::noise_dof(options.point_sd, dof);
+    fit.covariance(0, 0) = var / m->weight_sum;
+    fit.covariance(1, 1) = var * l1 / ((l1 - l2) * (l1 - l2));
+    if (Status s = detail::check_covariance(fit.covariance, what); !s) {
+      return s.error();
+    }
+    return fit;
   }
-  auto m = detail::fit_moments<2>(points, weights, what);
-  if (!m) {
-    return m.error();
-  }
-  if (Status s = detail::check_fit_count(m->count, 2, 2, 1, options.point_sd, what); !s) {
-    return s.error();
-  }
-  if (Status s = detail::check_spread(*m, options.coincident_tolerance, what); !s) {
-    return s.error();
-  }
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig;  // closed form (see isolate_collision)
-  eig.computeDirect(m->scatter);
-  const double l2 = std::max(0.0, eig.eigenvalues()(0));
-  const double l1 = eig.eigenvalues()(1);
-  const double s1 = std::sqrt(l1);
-  const double gap = (s1 - std::sqrt(l2)) / s1;
-  if (!(gap >= options.singular_ratio_threshold) || !(l1 > l2)) {
-    return make_error(Errc::degenerate,
-                      std::string(what) +
-                          ": the points have no preferred direction ((s1 - s2)/s1 = " +
-                          detail::format_number<3>(gap) + " < singular_ratio_threshold " +
-                          detail::format_number<3>(options.singular_ratio_threshold) + ")");
-  }
-  Line2Fit fit;
-  fit.point = m->centroid;
-  fit.direction = eig.eigenvectors().col(1).normalized();
-  fit.normal = Eigen::Vector2d(-fit.direction.y(), fit.direction.x());
-  fit.count = m->count;
-  const double rss =
-      detail::weighted_rss<2, 1>(points, weights, m->centroid, fit.normal, m->weight_scale);
-  fit.rms = std::sqrt(rss / m->weight_sum);
-  fit.r_squared = 1.0 - rss / m->scatter.trace();
-  const double dof = static_cast<double>(m->count) - 2.0;
-  const double var = detail::fit_variance(options.point_sd, rss, dof, m->weight_scale);
-  fit.sigma = std::sqrt(var * m->weight_scale);
-  fit.dof = detail::noise_dof(options.point_sd, dof);
-  fit.covariance(0, 0) = var / m->weight_sum;
-  fit.covariance(1, 1) = var * l1 / ((l1 - l2) * (l1 - l2));
-  if (Status s = detail::check_covariance(fit.covariance, what); !s) {
-    return s.error();
-  }
-  return fit;
 }
+FORCESENSE_SETUP_INSTANCE(Expected<Line2Fit> fit_line<std::span<const Eigen::Vector2d>>(
+    const std::span<const Eigen::Vector2d>&, std::span<const double>, const FitOptions&))
 
 /// \brief Line in 3-D by total least squares (the principal axis of the weighted scatter).
 ///
@@ -148,56 +157,62 @@ Expected<Line2Fit> fit_line(std::span<const Eigen::Vector2d> points,
 /// \param[in] options tolerances and known noise
 /// \return the line, or the errors of the 2-D `fit_line`; `degenerate` when
 ///   (s_1 - s_2)/s_1 < `singular_ratio_threshold` (no preferred direction).
-template <class = void>
-Expected<Line3Fit> fit_line(std::span<const Eigen::Vector3d> points,
+template <ContiguousRangeOf<Eigen::Vector3d> Points>
+Expected<Line3Fit> fit_line(const Points& points,
                             std::span<const double> weights = {},
                             const FitOptions& options = {}) {
-  constexpr const char* what = "3-D line fit";
-  if (Status s = detail::check_fit_options(options, what); !s) {
-    return s.error();
+  if constexpr (!std::same_as<Points, std::span<const Eigen::Vector3d>>) {
+    return fit_line(std::span<const Eigen::Vector3d>(points), weights, options);
+  } else {
+    constexpr const char* what = "3-D line fit";
+    if (Status s = detail::check_fit_options(options, what); !s) {
+      return s.error();
+    }
+    auto m = detail::fit_moments<3>(points, weights, what);
+    if (!m) {
+      return m.error();
+    }
+    if (Status s = detail::check_fit_count(m->count, 2, 4, 2, options.point_sd, what); !s) {
+      return s.error();
+    }
+    if (Status s = detail::check_spread(*m, options.coincident_tolerance, what); !s) {
+      return s.error();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(m->scatter);
+    const Eigen::Vector3d l = eig.eigenvalues().cwiseMax(0.0);  // ascending
+    const double s1 = std::sqrt(l(2));
+    const double gap = (s1 - std::sqrt(l(1))) / s1;
+    if (!(gap >= options.singular_ratio_threshold) || !(l(2) > l(1))) {
+      return make_error(Errc::degenerate,
+                        std::string(what) +
+                            ": the points have no preferred direction ((s1 - s2)/s1 = " +
+                            detail::format_number<3>(gap) + " < singular_ratio_threshold " +
+                            detail::format_number<3>(options.singular_ratio_threshold) + ")");
+    }
+    Line3Fit fit;
+    fit.point = m->centroid;
+    fit.direction = eig.eigenvectors().col(2).normalized();
+    fit.basis.col(0) = eig.eigenvectors().col(1).normalized();
+    fit.basis.col(1) = fit.direction.cross(fit.basis.col(0)).normalized();
+    fit.count = m->count;
+    const double rss =
+        detail::weighted_rss<3, 2>(points, weights, m->centroid, fit.basis, m->weight_scale);
+    fit.rms = std::sqrt(rss / m->weight_sum);
+    fit.r_squared = 1.0 - rss / m->scatter.trace();
+    const double dof = 2.0 * static_cast<double>(m->count) - 4.0;
+    const double var = detail::fit_variance(options.point_sd, rss, dof, m->weight_scale);
+    fit.sigma = std::sqrt(var * m->weight_scale);
+    fit.dof = detail::noise_dof(options.point_sd, dof);
+    fit.covariance(0, 0) = fit.covariance(1, 1) = var / m->weight_sum;
+    fit.covariance(2, 2) = var * l(2) / ((l(2) - l(1)) * (l(2) - l(1)));
+    fit.covariance(3, 3) = var * l(2) / ((l(2) - l(0)) * (l(2) - l(0)));
+    if (Status s = detail::check_covariance(fit.covariance, what); !s) {
+      return s.error();
+    }
+    return fit;
   }
-  auto m = detail::fit_moments<3>(points, weights, what);
-  if (!m) {
-    return m.error();
-  }
-  if (Status s = detail::check_fit_count(m->count, 2, 4, 2, options.point_sd, what); !s) {
-    return s.error();
-  }
-  if (Status s = detail::check_spread(*m, options.coincident_tolerance, what); !s) {
-    return s.error();
-  }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(m->scatter);
-  const Eigen::Vector3d l = eig.eigenvalues().cwiseMax(0.0);  // ascending
-  const double s1 = std::sqrt(l(2));
-  const double gap = (s1 - std::sqrt(l(1))) / s1;
-  if (!(gap >= options.singular_ratio_threshold) || !(l(2) > l(1))) {
-    return make_error(Errc::degenerate,
-                      std::string(what) +
-                          ": the points have no preferred direction ((s1 - s2)/s1 = " +
-                          detail::format_number<3>(gap) + " < singular_ratio_threshold " +
-                          detail::format_number<3>(options.singular_ratio_threshold) + ")");
-  }
-  Line3Fit fit;
-  fit.point = m->centroid;
-  fit.direction = eig.eigenvectors().col(2).normalized();
-  fit.basis.col(0) = eig.eigenvectors().col(1).normalized();
-  fit.basis.col(1) = fit.direction.cross(fit.basis.col(0)).normalized();
-  fit.count = m->count;
-  const double rss =
-      detail::weighted_rss<3, 2>(points, weights, m->centroid, fit.basis, m->weight_scale);
-  fit.rms = std::sqrt(rss / m->weight_sum);
-  fit.r_squared = 1.0 - rss / m->scatter.trace();
-  const double dof = 2.0 * static_cast<double>(m->count) - 4.0;
-  const double var = detail::fit_variance(options.point_sd, rss, dof, m->weight_scale);
-  fit.sigma = std::sqrt(var * m->weight_scale);
-  fit.dof = detail::noise_dof(options.point_sd, dof);
-  fit.covariance(0, 0) = fit.covariance(1, 1) = var / m->weight_sum;
-  fit.covariance(2, 2) = var * l(2) / ((l(2) - l(1)) * (l(2) - l(1)));
-  fit.covariance(3, 3) = var * l(2) / ((l(2) - l(0)) * (l(2) - l(0)));
-  if (Status s = detail::check_covariance(fit.covariance, what); !s) {
-    return s.error();
-  }
-  return fit;
 }
+FORCESENSE_SETUP_INSTANCE(Expected<Line3Fit> fit_line<std::span<const Eigen::Vector3d>>(
+    const std::span<const Eigen::Vector3d>&, std::span<const double>, const FitOptions&))
 
 }  // namespace forcesense

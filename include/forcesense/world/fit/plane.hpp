@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cmath>
+#include <concepts>
 #include <cstddef>
 #include <span>
 #include <string>
@@ -10,6 +11,8 @@
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 
+#include <forcesense/config.hpp>
+#include <forcesense/core/ranges.hpp>
 #include <forcesense/core/status.hpp>
 #include <forcesense/detail/core/format.hpp>
 #include <forcesense/world/fit/common.hpp>
@@ -57,55 +60,61 @@ struct PlaneFit {
 /// \param[in] options tolerances and known noise
 /// \return the plane, or the errors of `fit_line`; `degenerate` for collinear points when
 ///   s_2/s_1 < `singular_ratio_threshold`.
-template <class = void>
-Expected<PlaneFit> fit_plane(std::span<const Eigen::Vector3d> points,
+template <ContiguousRangeOf<Eigen::Vector3d> Points>
+Expected<PlaneFit> fit_plane(const Points& points,
                              std::span<const double> weights = {},
                              const FitOptions& options = {}) {
-  constexpr const char* what = "plane fit";
-  if (Status s = detail::check_fit_options(options, what); !s) {
-    return s.error();
+  if constexpr (!std::same_as<Points, std::span<const Eigen::Vector3d>>) {
+    return fit_plane(std::span<const Eigen::Vector3d>(points), weights, options);
+  } else {
+    constexpr const char* what = "plane fit";
+    if (Status s = detail::check_fit_options(options, what); !s) {
+      return s.error();
+    }
+    auto m = detail::fit_moments<3>(points, weights, what);
+    if (!m) {
+      return m.error();
+    }
+    if (Status s = detail::check_fit_count(m->count, 3, 3, 1, options.point_sd, what); !s) {
+      return s.error();
+    }
+    if (Status s = detail::check_spread(*m, options.coincident_tolerance, what); !s) {
+      return s.error();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(m->scatter);
+    const Eigen::Vector3d l = eig.eigenvalues().cwiseMax(0.0);  // ascending
+    const double ratio = std::sqrt(l(1)) / std::sqrt(l(2));
+    if (!(ratio >= options.singular_ratio_threshold) || !(l(1) > l(0))) {
+      return make_error(Errc::degenerate,
+                        std::string(what) + ": the points are collinear (s2/s1 = " +
+                            detail::format_number<3>(ratio) + " < singular_ratio_threshold " +
+                            detail::format_number<3>(options.singular_ratio_threshold) +
+                            "); a plane needs three non-collinear points");
+    }
+    PlaneFit fit;
+    fit.point = m->centroid;
+    fit.basis.col(0) = eig.eigenvectors().col(2).normalized();
+    fit.basis.col(1) = eig.eigenvectors().col(1).normalized();
+    fit.normal = fit.basis.col(0).cross(fit.basis.col(1)).normalized();
+    fit.count = m->count;
+    const double rss =
+        detail::weighted_rss<3, 1>(points, weights, m->centroid, fit.normal, m->weight_scale);
+    fit.rms = std::sqrt(rss / m->weight_sum);
+    fit.r_squared = 1.0 - rss / m->scatter.trace();
+    const double dof = static_cast<double>(m->count) - 3.0;
+    const double var = detail::fit_variance(options.point_sd, rss, dof, m->weight_scale);
+    fit.sigma = std::sqrt(var * m->weight_scale);
+    fit.dof = detail::noise_dof(options.point_sd, dof);
+    fit.covariance(0, 0) = var / m->weight_sum;
+    fit.covariance(1, 1) = var * l(2) / ((l(2) - l(0)) * (l(2) - l(0)));
+    fit.covariance(2, 2) = var * l(1) / ((l(1) - l(0)) * (l(1) - l(0)));
+    if (Status s = detail::check_covariance(fit.covariance, what); !s) {
+      return s.error();
+    }
+    return fit;
   }
-  auto m = detail::fit_moments<3>(points, weights, what);
-  if (!m) {
-    return m.error();
-  }
-  if (Status s = detail::check_fit_count(m->count, 3, 3, 1, options.point_sd, what); !s) {
-    return s.error();
-  }
-  if (Status s = detail::check_spread(*m, options.coincident_tolerance, what); !s) {
-    return s.error();
-  }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(m->scatter);
-  const Eigen::Vector3d l = eig.eigenvalues().cwiseMax(0.0);  // ascending
-  const double ratio = std::sqrt(l(1)) / std::sqrt(l(2));
-  if (!(ratio >= options.singular_ratio_threshold) || !(l(1) > l(0))) {
-    return make_error(Errc::degenerate,
-                      std::string(what) + ": the points are collinear (s2/s1 = " +
-                          detail::format_number<3>(ratio) + " < singular_ratio_threshold " +
-                          detail::format_number<3>(options.singular_ratio_threshold) +
-                          "); a plane needs three non-collinear points");
-  }
-  PlaneFit fit;
-  fit.point = m->centroid;
-  fit.basis.col(0) = eig.eigenvectors().col(2).normalized();
-  fit.basis.col(1) = eig.eigenvectors().col(1).normalized();
-  fit.normal = fit.basis.col(0).cross(fit.basis.col(1)).normalized();
-  fit.count = m->count;
-  const double rss =
-      detail::weighted_rss<3, 1>(points, weights, m->centroid, fit.normal, m->weight_scale);
-  fit.rms = std::sqrt(rss / m->weight_sum);
-  fit.r_squared = 1.0 - rss / m->scatter.trace();
-  const double dof = static_cast<double>(m->count) - 3.0;
-  const double var = detail::fit_variance(options.point_sd, rss, dof, m->weight_scale);
-  fit.sigma = std::sqrt(var * m->weight_scale);
-  fit.dof = detail::noise_dof(options.point_sd, dof);
-  fit.covariance(0, 0) = var / m->weight_sum;
-  fit.covariance(1, 1) = var * l(2) / ((l(2) - l(0)) * (l(2) - l(0)));
-  fit.covariance(2, 2) = var * l(1) / ((l(1) - l(0)) * (l(1) - l(0)));
-  if (Status s = detail::check_covariance(fit.covariance, what); !s) {
-    return s.error();
-  }
-  return fit;
 }
+FORCESENSE_SETUP_INSTANCE(Expected<PlaneFit> fit_plane<std::span<const Eigen::Vector3d>>(
+    const std::span<const Eigen::Vector3d>&, std::span<const double>, const FitOptions&))
 
 }  // namespace forcesense

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <concepts>
 #include <cstddef>
 #include <limits>
 #include <span>
@@ -14,6 +15,8 @@
 #include <Eigen/Core>
 #include <Eigen/QR>
 
+#include <forcesense/config.hpp>
+#include <forcesense/core/ranges.hpp>
 #include <forcesense/core/statistics.hpp>
 #include <forcesense/core/status.hpp>
 #include <forcesense/detail/core/format.hpp>
@@ -111,9 +114,9 @@ struct PolynomialFit {
 namespace detail {
 
 /// One least-squares polynomial of order k in the scaled variable t; false when rank-deficient.
-template <class = void>
-bool polynomial_order(const Eigen::VectorXd& t,
-                      const Eigen::VectorXd& y,
+template <class DerivedT, class DerivedY>
+bool polynomial_order(const Eigen::MatrixBase<DerivedT>& t,
+                      const Eigen::MatrixBase<DerivedY>& y,
                       int order,
                       PolynomialFit& fit) {
   const Eigen::Index n = t.size();
@@ -263,47 +266,53 @@ inline Eigen::VectorXd PolynomialFit::power_coefficients() const {
 ///   < 0), `not_finite` (index given), `too_few_samples` (needs order + 2 samples so the noise
 ///   can be estimated), `degenerate` (fewer distinct x values than order + 1: QR rank),
 ///   `out_of_range` (finite data so large that the fit's sums overflow).
-template <class = void>
-Expected<PolynomialFit> fit_polynomial(std::span<const double> x,
-                                       std::span<const double> y,
-                                       int order) {
-  if (order < 0) {
-    return make_error(Errc::invalid_argument,
-                      "polynomial fit: order " + std::to_string(order) + " < 0");
+template <ContiguousRangeOf<double> X, ContiguousRangeOf<double> Y>
+Expected<PolynomialFit> fit_polynomial(const X& x, const Y& y, int order) {
+  if constexpr (!std::same_as<X, std::span<const double>> ||
+                !std::same_as<Y, std::span<const double>>) {
+    return fit_polynomial(std::span<const double>(x), std::span<const double>(y), order);
+  } else {
+    if (order < 0) {
+      return make_error(Errc::invalid_argument,
+                        "polynomial fit: order " + std::to_string(order) + " < 0");
+    }
+    Eigen::VectorXd t;
+    Eigen::VectorXd yv;
+    PolynomialFit fit;
+    if (Status s = detail::polynomial_data(x, y, t, yv, fit.x_offset, fit.x_scale); !s) {
+      return s.error();
+    }
+    const auto needed = static_cast<std::size_t>(order) + 2;
+    if (x.size() < needed) {
+      return make_error(Errc::too_few_samples, "polynomial fit: order " + std::to_string(order) +
+                                                   " needs >= " + std::to_string(needed) +
+                                                   " samples (one more than its coefficients, "
+                                                   "to estimate the noise); got " +
+                                                   std::to_string(x.size()));
+    }
+    if (!detail::polynomial_order(t, yv, order, fit)) {
+      return make_error(Errc::degenerate,
+                        "polynomial fit: order " + std::to_string(order) +
+                            " needs >= " + std::to_string(order + 1) +
+                            " distinct x values (the Vandermonde matrix is rank-deficient)");
+    }
+    if (!fit.coefficients.allFinite() || !std::isfinite(fit.rms) || !std::isfinite(fit.sigma) ||
+        !fit.covariance.allFinite()) {
+      return make_error(Errc::out_of_range,
+                        "polynomial fit: order " + std::to_string(order) +
+                            ": the residual sums or coefficients overflow the double range (values "
+                            "near 1e154 or beyond); rescale x or y");
+    }
+    fit.count = x.size();
+    fit.reason = OrderReason::fixed;
+    fit.explanation =
+        "order " + std::to_string(order) + " given; R² = " + detail::r_squared_text(fit.r_squared);
+    return fit;
   }
-  Eigen::VectorXd t;
-  Eigen::VectorXd yv;
-  PolynomialFit fit;
-  if (Status s = detail::polynomial_data(x, y, t, yv, fit.x_offset, fit.x_scale); !s) {
-    return s.error();
-  }
-  const auto needed = static_cast<std::size_t>(order) + 2;
-  if (x.size() < needed) {
-    return make_error(Errc::too_few_samples, "polynomial fit: order " + std::to_string(order) +
-                                                 " needs >= " + std::to_string(needed) +
-                                                 " samples (one more than its coefficients, "
-                                                 "to estimate the noise); got " +
-                                                 std::to_string(x.size()));
-  }
-  if (!detail::polynomial_order(t, yv, order, fit)) {
-    return make_error(Errc::degenerate,
-                      "polynomial fit: order " + std::to_string(order) +
-                          " needs >= " + std::to_string(order + 1) +
-                          " distinct x values (the Vandermonde matrix is rank-deficient)");
-  }
-  if (!fit.coefficients.allFinite() || !std::isfinite(fit.rms) || !std::isfinite(fit.sigma) ||
-      !fit.covariance.allFinite()) {
-    return make_error(Errc::out_of_range,
-                      "polynomial fit: order " + std::to_string(order) +
-                          ": the residual sums or coefficients overflow the double range (values "
-                          "near 1e154 or beyond); rescale x or y");
-  }
-  fit.count = x.size();
-  fit.reason = OrderReason::fixed;
-  fit.explanation =
-      "order " + std::to_string(order) + " given; R² = " + detail::r_squared_text(fit.r_squared);
-  return fit;
 }
+FORCESENSE_SETUP_INSTANCE(
+    Expected<PolynomialFit> fit_polynomial<std::span<const double>, std::span<const double>>(
+        const std::span<const double>&, const std::span<const double>&, int))
 
 /// \brief Polynomial y(x) with order escalation by R² and a penalty (thesis future work
 /// 7.2.2.3.1): orders `min_order`, `min_order + 1`, ... are fitted in turn.
@@ -321,60 +330,70 @@ Expected<PolynomialFit> fit_polynomial(std::span<const double> x,
 /// \param[in] options orders, threshold, criterion and patience
 /// \return the chosen fit, or an error: `invalid_argument` (sizes or options), `not_finite`,
 ///   `too_few_samples` / `degenerate` when not even `min_order` can be fitted.
-template <class = void>
-Expected<PolynomialFit> fit_polynomial_escalating(std::span<const double> x,
-                                                  std::span<const double> y,
+template <ContiguousRangeOf<double> X, ContiguousRangeOf<double> Y>
+Expected<PolynomialFit> fit_polynomial_escalating(const X& x,
+                                                  const Y& y,
                                                   const PolynomialOptions& options = {}) {
-  if (options.min_order < 0 || options.max_order < options.min_order || options.patience < 1 ||
-      !(options.r_squared_threshold > 0.0 && options.r_squared_threshold <= 1.0)) {
-    return make_error(Errc::invalid_argument,
-                      "polynomial escalation: options need 0 <= min_order <= max_order, "
-                      "patience >= 1 and 0 < r_squared_threshold <= 1");
-  }
-  auto first = fit_polynomial(x, y, options.min_order);
-  if (!first) {
-    return first.error();
-  }
-  const char* crit = options.criterion == OrderCriterion::bic    ? "BIC"
-                     : options.criterion == OrderCriterion::aicc ? "AICc"
-                                                                 : "adjusted R²";
-  PolynomialFit best = std::move(*first);
-  const std::string thr = detail::format_number<3>(options.r_squared_threshold);
-  auto finish = [&](OrderReason reason, const std::string& why) {
-    best.reason = reason;
-    best.explanation = "order " + std::to_string(best.order) +
-                       ", R² = " + detail::r_squared_text(best.r_squared) + " (threshold " + thr +
-                       "): " + why;
-    return best;
-  };
-  if (best.r_squared >= options.r_squared_threshold) {
-    return finish(OrderReason::threshold_reached, "R² reached the threshold");
-  }
-  int misses = 0;
-  for (int k = options.min_order + 1; k <= options.max_order; ++k) {
-    auto next = fit_polynomial(x, y, k);
-    if (!next) {
-      return finish(
-          OrderReason::data_limited,
-          "order " + std::to_string(k) + " cannot be fitted (" + next.error().message + ")");
+  if constexpr (!std::same_as<X, std::span<const double>> ||
+                !std::same_as<Y, std::span<const double>>) {
+    return fit_polynomial_escalating(std::span<const double>(x), std::span<const double>(y),
+                                     options);
+  } else {
+    if (options.min_order < 0 || options.max_order < options.min_order || options.patience < 1 ||
+        !(options.r_squared_threshold > 0.0 && options.r_squared_threshold <= 1.0)) {
+      return make_error(Errc::invalid_argument,
+                        "polynomial escalation: options need 0 <= min_order <= max_order, "
+                        "patience >= 1 and 0 < r_squared_threshold <= 1");
     }
-    if (detail::order_score(*next, options.criterion) <
-        detail::order_score(best, options.criterion)) {
-      best = std::move(*next);
-      misses = 0;
-      if (best.r_squared >= options.r_squared_threshold) {
-        return finish(OrderReason::threshold_reached,
-                      "R² reached the threshold and " + std::string(crit) + " improved");
+    auto first = fit_polynomial(x, y, options.min_order);
+    if (!first) {
+      return first.error();
+    }
+    const char* crit = options.criterion == OrderCriterion::bic    ? "BIC"
+                       : options.criterion == OrderCriterion::aicc ? "AICc"
+                                                                   : "adjusted R²";
+    PolynomialFit best = std::move(*first);
+    const std::string thr = detail::format_number<3>(options.r_squared_threshold);
+    auto finish = [&](OrderReason reason, const std::string& why) {
+      best.reason = reason;
+      best.explanation = "order " + std::to_string(best.order) +
+                         ", R² = " + detail::r_squared_text(best.r_squared) + " (threshold " + thr +
+                         "): " + why;
+      return best;
+    };
+    if (best.r_squared >= options.r_squared_threshold) {
+      return finish(OrderReason::threshold_reached, "R² reached the threshold");
+    }
+    int misses = 0;
+    for (int k = options.min_order + 1; k <= options.max_order; ++k) {
+      auto next = fit_polynomial(x, y, k);
+      if (!next) {
+        return finish(
+            OrderReason::data_limited,
+            "order " + std::to_string(k) + " cannot be fitted (" + next.error().message + ")");
       }
-    } else if (++misses >= options.patience) {
-      return finish(OrderReason::penalty_stopped,
-                    std::string(crit) + " did not improve over " + std::to_string(misses) +
-                        " further order(s) (up to " + std::to_string(k) +
-                        "): more terms would fit noise");
+      if (detail::order_score(*next, options.criterion) <
+          detail::order_score(best, options.criterion)) {
+        best = std::move(*next);
+        misses = 0;
+        if (best.r_squared >= options.r_squared_threshold) {
+          return finish(OrderReason::threshold_reached,
+                        "R² reached the threshold and " + std::string(crit) + " improved");
+        }
+      } else if (++misses >= options.patience) {
+        return finish(OrderReason::penalty_stopped,
+                      std::string(crit) + " did not improve over " + std::to_string(misses) +
+                          " further order(s) (up to " + std::to_string(k) +
+                          "): more terms would fit noise");
+      }
     }
+    return finish(OrderReason::max_order_reached, "max_order " + std::to_string(options.max_order) +
+                                                      " reached; best order by " + crit);
   }
-  return finish(OrderReason::max_order_reached, "max_order " + std::to_string(options.max_order) +
-                                                    " reached; best order by " + crit);
 }
+FORCESENSE_SETUP_INSTANCE(
+    Expected<PolynomialFit> fit_polynomial_escalating<std::span<const double>,
+                                                      std::span<const double>>(
+        const std::span<const double>&, const std::span<const double>&, const PolynomialOptions&))
 
 }  // namespace forcesense
