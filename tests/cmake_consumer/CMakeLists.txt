@@ -32,7 +32,9 @@ if(NOT FORCESENSE_SANITIZE)
                    --test-command ${CMAKE_CTEST_COMMAND} --output-on-failure)
   set_tests_properties("install: consumer through add_subdirectory" PROPERTIES LABELS install)
 
-  # The same consumer with the setup code compiled once in forcesense::setup, both ways.
+  # The same consumer with the setup code compiled once in forcesense::setup, installed. Vendored,
+  # the library is the target this build compiles and its tests link; the add_subdirectory
+  # consumer above checks that a parent project sees it, and does not build it unless linked.
   if(TARGET forcesense_setup)
     add_test(NAME "install: consumer of the compiled setup library through find_package"
              COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test
@@ -43,19 +45,8 @@ if(NOT FORCESENSE_SANITIZE)
                      --test-command ${CMAKE_CTEST_COMMAND} --output-on-failure)
     set_tests_properties("install: consumer of the compiled setup library through find_package"
                          PROPERTIES FIXTURES_REQUIRED forcesense_installed LABELS install)
-    add_test(NAME "install: consumer of the compiled setup library through add_subdirectory"
-             COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test
-                     ${CMAKE_CURRENT_SOURCE_DIR}/project ${CMAKE_CURRENT_BINARY_DIR}/add_subdirectory_compiled
-                     ${generator_args} --build-noclean
-                     --build-options -DFORCESENSE_SOURCE_DIR=${PROJECT_SOURCE_DIR}
-                                     -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
-                                     -DFORCESENSE_CONSUMER_COMPILED=ON
-                     --test-command ${CMAKE_CTEST_COMMAND} --output-on-failure)
-    # It compiles forcesense::setup's sources (one per module): two at once with Makefiles.
-    set_tests_properties("install: consumer of the compiled setup library through add_subdirectory"
-                         PROPERTIES LABELS install ENVIRONMENT MAKEFLAGS=-j2)
   endif()
-  # Each builds a project from scratch (15 to 80 s): start them first, beside the short tests,
+  # Each builds a project from scratch (about 20 s): start them first, beside the short tests,
   # instead of leaving them for the end of a parallel run (CTest orders by COST).
   get_directory_property(consumer_tests TESTS)
   set_tests_properties(${consumer_tests} PROPERTIES COST 1000)

@@ -154,10 +154,16 @@ inline Expected<VisionFrame> vision_frame(const Vector3& latch_point,
   const Vector3 z = R.col(2);
   const Vector3 d = line.direction.normalized();
   const double horizontal = (d - d.dot(z) * z).norm();
-  const Eigen::RowVector2d g = R.col(1).transpose() * line.basis / horizontal;
-  const double var_yaw = (g * line.covariance.bottomRightCorner<2, 2>() * g.transpose())(0, 0);
+  // g = yᵀ B / |d_h| and var = g C gᵀ with C the tilts' covariance, written out: Eigen's general
+  // product would cost every includer a second of compile time for two 2-vectors.
+  const Vector3 y = R.col(1);
+  const double g0 = y.dot(line.basis.col(0)) / horizontal;
+  const double g1 = y.dot(line.basis.col(1)) / horizontal;
+  const Eigen::Matrix2d C = line.covariance.bottomRightCorner<2, 2>();
+  const double var_yaw = g0 * g0 * C(0, 0) + g0 * g1 * (C(0, 1) + C(1, 0)) + g1 * g1 * C(1, 1);
   f->yaw_sd = std::sqrt(std::max(0.0, var_yaw));
-  f->covariance.bottomRightCorner<3, 3>() += var_yaw * z * z.transpose();
+  const Matrix3 vertical = z * z.transpose();
+  f->covariance.bottomRightCorner<3, 3>() += var_yaw * vertical;
   return f;
 }
 
