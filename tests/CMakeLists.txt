@@ -90,9 +90,10 @@ if(TARGET forcesense_demo_tests AND TARGET cabinet_door_core)
 endif()
 
 # The fits' and calibration's own tests link the compiled setup library (forcesense::setup: one
-# copy of the fits instead of one per unity batch), so they test the library mode; every other
-# caller (tasks, sim, demos, examples, fuzzers) compiles the same templates header-only. Not in
-# the real-time binary: its Eigen is compiled with EIGEN_RUNTIME_NO_MALLOC, the library's not.
+# copy of the fits instead of one per unity batch), so they test the library mode, as does the
+# cabinet-door demo; the tasks, sim and real-time tests and the fuzzers compile the same templates
+# header-only. Not in the real-time binary: its Eigen is compiled with EIGEN_RUNTIME_NO_MALLOC,
+# the library's not.
 foreach(area IN ITEMS world sensors)
   if(TARGET forcesense_${area}_tests)
     target_link_libraries(forcesense_${area}_tests PRIVATE forcesense::setup)
